@@ -1,0 +1,46 @@
+//! The control crate's one error type.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `craneswing-control`.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ControlError {
+    /// A scenario file is not valid TOML, or a field has the wrong type or an unknown name.
+    /// The message carries the TOML parser's location (line, column, key).
+    #[error("scenario {origin}: {message}")]
+    ScenarioSyntax {
+        /// Where the text came from (a file path, or `<string>`).
+        origin: String,
+        /// The parser's description, naming the offending key.
+        message: String,
+    },
+    /// A scenario field parsed but its value is out of range or inconsistent with another field.
+    #[error("scenario field `{field}`: {message}")]
+    InvalidField {
+        /// Dotted name of the field, as written in the scenario file (`path.points`).
+        field: String,
+        /// What is wrong and what is expected.
+        message: String,
+    },
+    /// A path could not be built: fewer than two points, a non-finite coordinate,
+    /// a non-positive segment duration or speed.
+    #[error("invalid path: {0}")]
+    InvalidPath(String),
+    /// LQR synthesis found no stabilising solution (bad weights or a non-converging iteration).
+    #[error("LQR synthesis failed: {0}")]
+    Lqr(String),
+    /// The simulation state became non-finite (an unstable controller or absurd parameters).
+    #[error("simulation diverged at t = {t:.3} s")]
+    Diverged {
+        /// Simulation time of the first non-finite state (s).
+        t: f64,
+    },
+}
+
+/// Shorthand for results in this crate.
+pub type Result<T> = std::result::Result<T, ControlError>;
+
+/// Build an [`ControlError::InvalidField`].
+pub(crate) fn invalid(field: &str, message: impl Into<String>) -> ControlError {
+    ControlError::InvalidField { field: field.to_string(), message: message.into() }
+}

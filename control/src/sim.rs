@@ -1,0 +1,237 @@
+//! The closed-loop simulator: sensor → controller → inner position loop → pendulum, at the
+//! scenario's `dt`, and the metrics of DESIGN.md computed from the true plant state.
+
+use crate::drc::{lqr_gains, Drc, DrcConfig};
+use crate::error::{ControlError, Result};
+use crate::plant::Plant;
+use crate::scenario::Scenario;
+use crate::sensor::SwingSensor;
+use crate::shaper::{Shaper, ShaperKind};
+use nalgebra::{Matrix2, Vector2, Vector3};
+
+/// The outer-loop controllers that can be compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Controller {
+    /// The plan alone: reference `q_ref(t − t_start)`.
+    Off,
+    /// Delayed Reference Control (section 3).
+    Drc,
+    /// ZV-shaped plan.
+    Zv,
+    /// ZVD-shaped plan.
+    Zvd,
+    /// EI-shaped plan.
+    Ei,
+}
+
+impl Controller {
+    /// All controllers, in report order.
+    pub const ALL: [Controller; 5] = [Controller::Off, Controller::Drc, Controller::Zv, Controller::Zvd, Controller::Ei];
+
+    /// The CLI / JSON name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Controller::Off => "off",
+            Controller::Drc => "drc",
+            Controller::Zv => "zv",
+            Controller::Zvd => "zvd",
+            Controller::Ei => "ei",
+        }
+    }
+
+    /// Parse a CLI name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    fn shaper_kind(self) -> Option<ShaperKind> {
+        match self {
+            Controller::Zv => Some(ShaperKind::Zv),
+            Controller::Zvd => Some(ShaperKind::Zvd),
+            Controller::Ei => Some(ShaperKind::Ei),
+            _ => None,
+        }
+    }
+}
+
+/// One control step of a run (true state, what the controller saw and did).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time (s).
+    pub t: f64,
+    /// True swing (rad).
+    pub theta: Vector2<f64>,
+    /// The swing value the controller used (rad), if it had one yet.
+    pub theta_meas: Option<Vector2<f64>>,
+    /// Delay τ (s); 0 for controllers other than DRC.
+    pub tau: f64,
+    /// Path parameter l of the reference (s); `t − t_start` for time-based controllers.
+    pub l: f64,
+    /// Reference sent to the position loop (m).
+    pub q_ref: Vector2<f64>,
+    /// Actual platform position (m).
+    pub q: Vector2<f64>,
+    /// Load position (m).
+    pub load: Vector3<f64>,
+    /// Load against the obstacle.
+    pub contact: bool,
+}
+
+/// The metrics of DESIGN.md (SI units; `None` is JSON null).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// max |θ| over the run (rad).
+    pub max_swing_rad: f64,
+    /// RMS |θ| while 0 < l < L (rad).
+    pub rms_swing_moving_rad: f64,
+    /// max |θ| over the residual window after completion (rad); `None` if never completed.
+    pub residual_peak_rad: Option<f64>,
+    /// Motion start to completion (s); `None` if never completed.
+    pub completion_s: Option<f64>,
+    /// Max distance of the actual platform position from the geometric path (m).
+    pub path_dev_m: f64,
+    /// Final τ (s); for shapers the delay they add (their last impulse time); 0 for `off`.
+    pub tau_final_s: f64,
+}
+
+/// One simulated run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller.
+    pub controller: Controller,
+    /// One sample per control step.
+    pub samples: Vec<Sample>,
+    /// The run's metrics.
+    pub metrics: Metrics,
+    /// The DRC gains used, if DRC ran (m/s).
+    pub gains: Option<Matrix2<f64>>,
+}
+
+/// K for a scenario: explicit gains, else LQR, else eq. (17) with the controller's belief
+/// of the cable length.
+pub fn scenario_gains(sc: &Scenario) -> Result<Matrix2<f64>> {
+    let h = sc.model_cable_length();
+    if let Some(k) = sc.controller.gains {
+        return Ok(k);
+    }
+    if let Some(w) = &sc.controller.lqr {
+        return lqr_gains(h, sc.plant.g, w);
+    }
+    Ok(DrcConfig::from_damping(sc.controller.xi, h, sc.plant.g, sc.controller.lambda).gains)
+}
+
+enum Outer {
+    Off,
+    Drc(Drc),
+    Shaped(Shaper),
+}
+
+/// Run a scenario with a controller.
+pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
+    sc.validate()?;
+    let path = &sc.path;
+    let t0 = sc.start_time;
+    let dt = sc.dt;
+    let l_end = path.end();
+    let mut plant = Plant::new(sc.plant, path.start(), sc.initial_theta, sc.initial_theta_dot);
+    plant.barrier = sc.barrier;
+    let mut sensor = SwingSensor::new(sc.sensor);
+    let mut gains = None;
+    let mut outer = match controller {
+        Controller::Off => Outer::Off,
+        Controller::Drc => {
+            let k = scenario_gains(sc)?;
+            gains = Some(k);
+            Outer::Drc(Drc::new(DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits }, -t0))
+        }
+        c => {
+            let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
+            let kind = c.shaper_kind().ok_or_else(|| unreachable_controller(c))?;
+            Outer::Shaped(Shaper::design(kind, wn, sc.controller.shaper_damping))
+        }
+    };
+    let extra_delay = match &outer {
+        Outer::Shaped(s) => s.duration(),
+        _ => 0.0,
+    };
+    let n_max = (sc.sim_duration() / dt).ceil() as usize;
+    let mut samples = Vec::with_capacity(n_max + 1);
+    let mut completed_at: Option<f64> = None;
+    for k in 0..=n_max {
+        let t = k as f64 * dt;
+        let theta_true = plant.theta();
+        let meas = sensor.update(t, theta_true).map(|s| s.theta);
+        let (q_ref, tau, l) = match &mut outer {
+            Outer::Off => (path.position(t - t0), 0.0, t - t0),
+            Outer::Shaped(s) => (s.shape(t - t0, |tt| path.position(tt)), 0.0, t - t0),
+            Outer::Drc(d) => {
+                // The output computed now is applied during [t, t + dt).
+                let out = d.step(dt, meas.unwrap_or_else(Vector2::zeros), path);
+                (out.q_ref, out.tau, out.l)
+            }
+        };
+        samples.push(Sample {
+            t,
+            theta: theta_true,
+            theta_meas: meas,
+            tau,
+            l,
+            q_ref,
+            q: plant.state.q,
+            load: plant.load_position(),
+            contact: plant.in_contact(),
+        });
+        if completed_at.is_none() && l - extra_delay >= l_end {
+            completed_at = Some(t);
+        }
+        if let Some(tc) = completed_at {
+            if sc.duration.is_none() && t >= tc + sc.residual_window {
+                break;
+            }
+        }
+        plant.step(dt, q_ref);
+        if !plant.is_finite() {
+            return Err(ControlError::Diverged { t });
+        }
+    }
+    let metrics = compute_metrics(sc, &samples, completed_at, extra_delay);
+    Ok(Run { scenario: sc.name.clone(), controller, samples, metrics, gains })
+}
+
+fn unreachable_controller(c: Controller) -> ControlError {
+    ControlError::InvalidField { field: "controller".into(), message: format!("{} is not a shaper", c.name()) }
+}
+
+fn compute_metrics(sc: &Scenario, samples: &[Sample], completed_at: Option<f64>, extra_delay: f64) -> Metrics {
+    let l_end = sc.path.end();
+    let swing = |s: &Sample| s.theta.norm();
+    let max_swing_rad = samples.iter().map(swing).fold(0.0, f64::max);
+    let moving: Vec<f64> = samples.iter().filter(|s| s.l > 0.0 && s.l - extra_delay < l_end).map(swing).collect();
+    let rms_swing_moving_rad = if moving.is_empty() {
+        0.0
+    } else {
+        (moving.iter().map(|v| v * v).sum::<f64>() / moving.len() as f64).sqrt()
+    };
+    let residual_peak_rad = completed_at.map(|tc| {
+        samples
+            .iter()
+            .filter(|s| s.t >= tc && s.t <= tc + sc.residual_window)
+            .map(swing)
+            .fold(0.0, f64::max)
+    });
+    let path_dev_m = samples.iter().map(|s| sc.path.distance_to(s.q)).fold(0.0, f64::max);
+    let tau_final_s = match samples.last() {
+        Some(s) if s.tau != 0.0 => s.tau,
+        _ => extra_delay,
+    };
+    Metrics {
+        max_swing_rad,
+        rms_swing_moving_rad,
+        residual_peak_rad,
+        completion_s: completed_at.map(|tc| tc - sc.start_time),
+        path_dev_m,
+        tau_final_s,
+    }
+}
