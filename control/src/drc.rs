@@ -20,14 +20,20 @@ pub fn damping_gain(xi: f64, cable_length: f64, g: f64) -> f64 {
     2.0 * xi * (cable_length * g).sqrt()
 }
 
-/// Rate limits on the DRC output. All default to "off" except the `l̇` band, which is wide
-/// enough never to bind in the paper's experiments (checked by the tests).
+/// Rate limits on the DRC output (the paper has none; each is tested).
+///
+/// Default `l̇ ∈ [−1, 1]`: the reference may slow down, stop or back up along the path, but
+/// never runs ahead of the plan's own speed. Running faster than planned buys little
+/// damping and costs path fidelity: the inner loop cuts a curve by about κ(2v/ω)²/2, so
+/// the deviation grows with the square of the speed (on `test2`, `l̇ ≤ 3` gives 0.20 mm
+/// against 0.12 mm for the plan; `l̇ ≤ 1` gives 0.12 mm and slightly less swing). It also
+/// keeps the crane within the speeds its plan was rated for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DrcLimits {
     /// Lowest allowed `l̇ = 1 − τ̇`. Negative values let the reference back up along the path
     /// (it still stays on the path). Default −1.
     pub ldot_min: f64,
-    /// Highest allowed `l̇`: at most this multiple of the planned speed. Default 3.
+    /// Highest allowed `l̇`: at most this multiple of the planned speed. Default 1.
     pub ldot_max: f64,
     /// Largest `|τ̈|` (1/s), applied as a rate limit on τ̇. It bounds the extra platform
     /// acceleration DRC asks for, `|β τ̈| ≤ ‖β‖ τ̈_max`, against the 60 Hz steps of the
@@ -37,7 +43,7 @@ pub struct DrcLimits {
 
 impl Default for DrcLimits {
     fn default() -> Self {
-        Self { ldot_min: -1.0, ldot_max: 3.0, tau_ddot_max: None }
+        Self { ldot_min: -1.0, ldot_max: 1.0, tau_ddot_max: None }
     }
 }
 
@@ -69,10 +75,10 @@ impl DrcConfig {
             return Err(invalid("controller.lambda", "must be finite and ≥ 0"));
         }
         let l = &self.limits;
-        if !(l.ldot_min.is_finite() && l.ldot_max.is_finite() && l.ldot_min < 1.0 && l.ldot_max > 1.0) {
+        if !(l.ldot_min.is_finite() && l.ldot_max.is_finite() && l.ldot_min < 1.0 && l.ldot_max >= 1.0) {
             return Err(invalid(
                 "controller.ldot_min/ldot_max",
-                "need ldot_min < 1 < ldot_max (the undelayed plan, l̇ = 1, must be allowed)",
+                "need ldot_min < 1 ≤ ldot_max (the undelayed plan, l̇ = 1, must be allowed)",
             ));
         }
         if let Some(a) = l.tau_ddot_max {
@@ -310,6 +316,11 @@ mod tests {
         assert!((out.tau_dot - 2.0).abs() < 1e-12, "l̇ = −1 at the lower bound");
         let out = c.step(1e-3, Vector2::new(1.0, 0.0), &path); // huge lead → wants τ̇ ≪ 0
         assert!((out.tau_dot - (-2.0)).abs() < 1e-12, "l̇ = 3 at the upper bound");
+        // The default band never lets the reference run ahead of the plan.
+        let mut c = Drc::new(DrcConfig::from_damping(1.0, 0.95, 9.81, 1e-4), 1.0);
+        let out = c.step(1e-3, Vector2::new(1.0, 0.0), &path);
+        assert_eq!(out.tau_dot, 0.0);
+        assert!(out.limited);
     }
 
     #[test]

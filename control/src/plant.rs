@@ -60,8 +60,12 @@ pub struct Barrier {
     pub thickness: f64,
     /// Stiffness (N/m).
     pub stiffness: f64,
-    /// Damping (N·s/m).
+    /// Damping (N·s/m) along the normal.
     pub damping: f64,
+    /// Viscous friction (N·s/m) against sliding along the barrier while in contact (tape is
+    /// sticky; without it a load pinned to the barrier swings along it for ever, a motion
+    /// DRC cannot reach because it acts only along the path).
+    pub friction: f64,
 }
 
 impl Barrier {
@@ -74,7 +78,8 @@ impl Barrier {
         let pen_dot = vel.xy().dot(&self.normal);
         let push = (self.stiffness * pen + self.damping * pen_dot).max(0.0);
         let n = -self.normal * push;
-        Vector3::new(n.x, n.y, 0.0)
+        let tangential = vel - Vector3::new(self.normal.x, self.normal.y, 0.0) * pen_dot;
+        Vector3::new(n.x, n.y, 0.0) - tangential * self.friction
     }
 
     /// Is the load touching the barrier?
@@ -341,7 +346,7 @@ mod tests {
 
     #[test]
     fn barrier_pushes_only_from_its_side_and_below_its_top() {
-        let b = Barrier { point: Vector2::zeros(), normal: Vector2::new(1.0, 0.0), z_top: -0.9, thickness: 0.05, stiffness: 100.0, damping: 0.0 };
+        let b = Barrier { point: Vector2::zeros(), normal: Vector2::new(1.0, 0.0), z_top: -0.9, thickness: 0.05, stiffness: 100.0, damping: 0.0, friction: 0.0 };
         assert_eq!(b.force(Vector3::new(-0.01, 0.0, -0.95), Vector3::zeros()), Vector3::zeros());
         assert!((b.force(Vector3::new(0.01, 0.0, -0.95), Vector3::zeros()).x + 1.0).abs() < 1e-12);
         assert_eq!(b.force(Vector3::new(0.01, 0.0, -0.85), Vector3::zeros()), Vector3::zeros());

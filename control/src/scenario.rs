@@ -134,6 +134,7 @@ impl Scenario {
             thickness: 0.05,
             stiffness: 200.0,
             damping: 8.0,
+            friction: 4.0,
         }
     }
 
@@ -230,6 +231,9 @@ impl Scenario {
         if let Some(b) = &self.barrier {
             if !(b.stiffness.is_finite() && b.stiffness > 0.0 && b.damping.is_finite() && b.damping >= 0.0) {
                 return Err(invalid("obstacle.stiffness", "stiffness must be > 0 and damping ≥ 0"));
+            }
+            if !(b.friction.is_finite() && b.friction >= 0.0) {
+                return Err(invalid("obstacle.friction", "must be ≥ 0 (N·s/m)"));
             }
             if !pos(b.thickness) {
                 return Err(invalid("obstacle.thickness", "must be positive (m)"));
@@ -331,6 +335,7 @@ struct ObstacleFile {
     thickness: Option<f64>,
     stiffness: Option<f64>,
     damping: Option<f64>,
+    friction: Option<f64>,
 }
 
 fn m2(a: [[f64; 2]; 2]) -> Matrix2<f64> {
@@ -469,6 +474,7 @@ impl ScenarioFile {
                 set(&mut b.thickness, o.thickness);
                 set(&mut b.stiffness, o.stiffness);
                 set(&mut b.damping, o.damping);
+                set(&mut b.friction, o.friction);
             }
         }
         sc.validate()?;
@@ -503,6 +509,7 @@ mod tests {
             ("[path]\nkind = \"test1\"\n[sensor]\nrate_hz = 5000\n", "sensor.rate_hz"),
             ("[path]\nkind = \"test1\"\n[controller]\nlambda = -1\n", "controller.lambda"),
             ("[path]\nkind = \"test1\"\n[controller]\nldot_max = 0.5\n", "controller.ldot_min/ldot_max"),
+            ("[path]\nkind = \"test1\"\n[controller]\nldot_min = 1.0\n", "controller.ldot_min/ldot_max"),
             ("[path]\nkind = \"test2\"\n[obstacle]\n", "obstacle"),
             ("[path]\nkind = \"test1\"\npoints = [[0, 0], [1, 0]]\n", "path"),
         ];

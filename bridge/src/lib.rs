@@ -1,0 +1,11 @@
+//! # craneswing-bridge
+//!
+//! The runtime side of craneswing: the `craneswing` binary and its reports (comparison
+//! tables, the JSON metrics contract, CSV time series, plots). The real-time pipeline
+//! (camera threads, lock-free channel, 1 kHz DRC loop, UDP robot link) is issue 4.
+
+pub mod error;
+pub mod plot;
+pub mod report;
+
+pub use error::BridgeError;

@@ -1,0 +1,91 @@
+//! Reports of simulation runs: the human comparison table, the `--json` contract
+//! (DESIGN.md "Metrics"), and the per-run CSV time series.
+
+use crate::error::{BridgeError, Result};
+use craneswing_control::{Metrics, Run};
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The JSON object of one run: exactly the keys of the `simulate --json` contract.
+pub fn metrics_json(run: &Run) -> Value {
+    let m: &Metrics = &run.metrics;
+    json!({
+        "scenario": run.scenario,
+        "controller": run.controller.name(),
+        "max_swing_rad": m.max_swing_rad,
+        "rms_swing_moving_rad": m.rms_swing_moving_rad,
+        "residual_peak_rad": m.residual_peak_rad,
+        "completion_s": m.completion_s,
+        "path_dev_m": m.path_dev_m,
+        "tau_final_s": m.tau_final_s,
+    })
+}
+
+/// A readable table (degrees, millimetres, seconds) of several runs.
+pub fn comparison_table(runs: &[Run]) -> String {
+    let mut out = String::new();
+    let opt = |v: Option<f64>, scale: f64, prec: usize| v.map_or("never".to_string(), |x| format!("{:.*}", prec, x * scale));
+    if let Some(first) = runs.first() {
+        let _ = writeln!(out, "scenario {}", first.scenario);
+    }
+    let _ = writeln!(
+        out,
+        "{:<10} {:>10} {:>12} {:>13} {:>12} {:>13} {:>9}",
+        "controller", "max swing", "rms moving", "residual pk", "completion", "path dev", "tau final"
+    );
+    let _ = writeln!(out, "{:<10} {:>10} {:>12} {:>13} {:>12} {:>13} {:>9}", "", "(deg)", "(deg)", "(deg)", "(s)", "(mm)", "(s)");
+    let deg = 180.0 / std::f64::consts::PI;
+    for r in runs {
+        let m = &r.metrics;
+        let _ = writeln!(
+            out,
+            "{:<10} {:>10.3} {:>12.3} {:>13} {:>12} {:>13.3} {:>9.3}",
+            r.controller.name(),
+            m.max_swing_rad * deg,
+            m.rms_swing_moving_rad * deg,
+            opt(m.residual_peak_rad, deg, 3),
+            opt(m.completion_s, 1.0, 3),
+            m.path_dev_m * 1e3,
+            m.tau_final_s,
+        );
+    }
+    out
+}
+
+/// Write the time series of one run as CSV (SI units, one row per control step):
+/// `t,theta_x,theta_y,theta_x_meas,theta_y_meas,tau,l,x_ref,y_ref,x,y,load_x,load_y,load_z,contact`.
+/// `theta_*_meas` are empty before the sensor's first value.
+pub fn write_run_csv(run: &Run, path: &Path) -> Result<()> {
+    let csv_err = |source| BridgeError::Csv { path: path.to_path_buf(), source };
+    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+    w.write_record([
+        "t", "theta_x", "theta_y", "theta_x_meas", "theta_y_meas", "tau", "l", "x_ref", "y_ref", "x", "y", "load_x", "load_y",
+        "load_z", "contact",
+    ])
+    .map_err(csv_err)?;
+    let f = |v: f64| format!("{v:.9e}");
+    for s in &run.samples {
+        let (mx, my) = s.theta_meas.map_or((String::new(), String::new()), |m| (f(m.x), f(m.y)));
+        w.write_record([
+            format!("{:.6}", s.t),
+            f(s.theta.x),
+            f(s.theta.y),
+            mx,
+            my,
+            f(s.tau),
+            f(s.l),
+            f(s.q_ref.x),
+            f(s.q_ref.y),
+            f(s.q.x),
+            f(s.q.y),
+            f(s.load.x),
+            f(s.load.y),
+            f(s.load.z),
+            (s.contact as u8).to_string(),
+        ])
+        .map_err(csv_err)?;
+    }
+    w.flush().map_err(|source| BridgeError::Io { path: path.to_path_buf(), source })?;
+    Ok(())
+}
