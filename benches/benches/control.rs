@@ -1,1 +1,59 @@
-fn main() {}
+//! Cost of one DRC step and one simulator step (1 ms of simulated time).
+//! Run: `cargo bench -p craneswing-benches --bench control`.
+
+use craneswing_control::{Barrier, Drc, DrcConfig, FigureEight, Plant, PlantModel, PlantParams, PlannedPath, Polyline};
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::Vector2;
+
+fn drc_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("drc_step");
+    for (name, path) in [("polyline", PlannedPath::Polyline(Polyline::test1())), ("figure8", PlannedPath::FigureEight(FigureEight::test2()))] {
+        let mut drc = Drc::new(DrcConfig::from_damping(1.0, 0.95, 9.81, 1e-4), 0.5);
+        // Seeded, deterministic swing input: a slow Lissajous figure.
+        let mut k = 0u64;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                k = k.wrapping_add(1);
+                let t = (k % 4000) as f64 * 1e-3;
+                let theta = Vector2::new(0.01 * (3.2 * t).sin(), 0.008 * (2.9 * t).cos());
+                let out = drc.step(1e-3, black_box(theta), &path);
+                if out.l > path.end() {
+                    drc = Drc::new(*drc.config(), 0.5);
+                }
+                out
+            })
+        });
+    }
+    g.finish();
+}
+
+fn plant_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("plant_step_1ms");
+    let barrier = Barrier { point: Vector2::new(0.0, 0.0), normal: Vector2::new(1.0, 0.0), z_top: -0.93, thickness: 0.05, stiffness: 200.0, damping: 8.0, friction: 4.0 };
+    for (name, model, with_barrier) in
+        [("spherical_rk4", PlantModel::Spherical, false), ("spherical_rk4_barrier", PlantModel::Spherical, true), ("linear_rk4", PlantModel::Linear, false)]
+    {
+        let fresh = || {
+            let mut p = Plant::new(PlantParams { model, ..PlantParams::default() }, Vector2::zeros(), Vector2::new(0.02, -0.01), Vector2::zeros());
+            p.barrier = with_barrier.then_some(barrier);
+            p
+        };
+        let mut plant = fresh();
+        let mut k = 0u32;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                // Restart every 5 s of simulated time: a swing left to decay for hours
+                // reaches subnormal floats, which would time the FPU's slow path instead.
+                k += 1;
+                if k % 5000 == 0 {
+                    plant = fresh();
+                }
+                plant.step(1e-3, black_box(Vector2::new(0.01, 0.0)))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, drc_step, plant_step);
+criterion_main!(benches);

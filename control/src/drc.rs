@@ -310,7 +310,9 @@ mod tests {
     #[test]
     fn ldot_band_is_enforced() {
         let path = PlannedPath::Polyline(Polyline::test1());
-        let mut c = Drc::new(DrcConfig::from_damping(1.0, 0.95, 9.81, 1e-4), 1.0);
+        let mut cfg = DrcConfig::from_damping(1.0, 0.95, 9.81, 1e-4);
+        cfg.limits.ldot_max = 3.0;
+        let mut c = Drc::new(cfg, 1.0);
         let out = c.step(1e-3, Vector2::new(-1.0, 0.0), &path); // huge lag → wants τ̇ ≫ 1
         assert!(out.limited);
         assert!((out.tau_dot - 2.0).abs() < 1e-12, "l̇ = −1 at the lower bound");

@@ -1,0 +1,35 @@
+# craneswing: two commands do all the set-up on a fresh Debian machine.
+#   make demo   run the main job on simulated inputs (no hardware), plots in out/demo
+#   make test   build and pass every test
+SHELL := /bin/bash
+export PATH := $(HOME)/.cargo/bin:$(PATH)
+CARGO ?= cargo
+OUT ?= out/demo
+BIN := target/release/craneswing
+
+.PHONY: setup demo test bench fmt clean
+
+setup:
+	@bash scripts/setup.sh
+
+$(BIN): setup
+	$(CARGO) build --release -p craneswing-bridge
+
+demo: setup
+	$(CARGO) build --release -p craneswing-bridge
+	@mkdir -p $(OUT)
+	$(BIN) simulate --scenario test1 --out $(OUT)
+	$(BIN) simulate --scenario test1 --obstacle --controller off,drc --out $(OUT)
+	$(BIN) simulate --scenario test2 --out $(OUT)
+	@echo "plots and CSV time series in $(OUT)/"
+
+test: setup
+	$(CARGO) test --workspace
+	$(CARGO) bench -p craneswing-benches --no-run
+
+bench: setup
+	$(CARGO) bench -p craneswing-benches
+
+clean:
+	$(CARGO) clean
+	rm -rf out

@@ -1,0 +1,97 @@
+//! The `craneswing simulate` contract: JSON keys, files written, clear errors.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn craneswing() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_craneswing"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("craneswing-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn json_prints_one_object_per_run_with_the_contract_keys() {
+    let out = craneswing().args(["simulate", "--scenario", "test2", "--controller", "off,drc", "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<_> = text.lines().collect();
+    assert_eq!(lines.len(), 2);
+    let keys = ["scenario", "controller", "max_swing_rad", "rms_swing_moving_rad", "residual_peak_rad", "completion_s", "path_dev_m", "tau_final_s"];
+    for (line, name) in lines.iter().zip(["off", "drc"]) {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let obj = v.as_object().unwrap();
+        assert_eq!(obj.len(), keys.len());
+        for k in keys {
+            assert!(obj.contains_key(k), "missing {k}");
+        }
+        assert_eq!(obj["scenario"], "test2");
+        assert_eq!(obj["controller"], name);
+        assert!(obj["max_swing_rad"].as_f64().unwrap() > 0.0);
+    }
+}
+
+#[test]
+fn obstacle_run_reports_null_completion_for_drc() {
+    let out = craneswing().args(["simulate", "--scenario", "test1", "--obstacle", "--controller", "drc", "--json"]).output().unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["completion_s"].is_null() && v["residual_peak_rad"].is_null());
+}
+
+#[test]
+fn out_dir_gets_csv_metrics_and_plots() {
+    let dir = scratch("out");
+    let out = craneswing().args(["simulate", "--scenario", "test1", "--controller", "off,drc", "--out"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["test1_off.csv", "test1_drc.csv", "test1_metrics.jsonl", "test1_references.png", "test1_tau_l.png", "test1_swing.png", "test1_xy.png"] {
+        let p = dir.join(f);
+        assert!(p.metadata().map(|m| m.len() > 100).unwrap_or(false), "{f} missing or empty");
+    }
+    let csv = std::fs::read_to_string(dir.join("test1_drc.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "t,theta_x,theta_y,theta_x_meas,theta_y_meas,tau,l,x_ref,y_ref,x,y,load_x,load_y,load_z,contact");
+    assert!(lines.count() > 3000, "one row per 1 ms step");
+    let png = std::fs::read(dir.join("test1_swing.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_scenario_files_fail_with_a_message_naming_the_field() {
+    let dir = scratch("bad");
+    let cases = [
+        ("neg.toml", "[path]\nkind = \"test1\"\n[plant]\ncable_length = -0.5\n", "plant.cable_length"),
+        ("typo.toml", "[path]\nkind = \"test1\"\n[sensor]\nrate = 60\n", "rate"),
+        ("syntax.toml", "[path\n", "line"),
+    ];
+    for (name, text, needle) in cases {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let out = craneswing().args(["simulate", "--scenario"]).arg(&p).output().unwrap();
+        assert_eq!(out.status.code(), Some(1), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle) && err.contains("error"), "{name}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+    let out = craneswing().args(["simulate", "--scenario", "nope.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));
+    let out = craneswing().args(["simulate", "--controller", "pid"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pid"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn shipped_scenario_files_run() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../testdata/scenarios");
+    for f in ["example.toml", "lqr_corner.toml"] {
+        let out = craneswing().args(["simulate", "--controller", "drc", "--json", "--scenario"]).arg(root.join(f)).output().unwrap();
+        assert!(out.status.success(), "{f}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
