@@ -1,15 +1,18 @@
 //! # craneswing-vision
 //!
-//! The OpenCV swing sensor (250-row band, blob analysis, sub-pixel cable fit, two-view
-//! angles). Not built yet: this crate is a placeholder in the workspace so the layout of
-//! DESIGN.md holds; the work is tracked in issue 3.
+//! The swing sensor: camera model, two-view angle geometry, cable detection in a 250-row
+//! band, the synthetic renderer, and recording folders.
 
-use thiserror::Error;
+pub mod baseline;
+pub mod camera;
+pub mod detect;
+pub mod error;
+pub mod geometry;
+pub mod measure;
+pub mod render;
+pub mod rig;
 
-/// Errors of the vision crate.
-#[derive(Debug, Error)]
-pub enum VisionError {
-    /// The requested capability is not implemented yet (issue 3).
-    #[error("vision: {0} is not implemented yet")]
-    NotImplemented(&'static str),
-}
+pub use camera::CameraModel;
+pub use error::{Result, VisionError};
+pub use geometry::{angle_from_one_plane, angles_from_two_planes, plane_normal_in_world, Axis, NormalizedLine};
+pub use rig::{CameraConfig, Polarity, Rig, SourceSpec};

@@ -1,0 +1,466 @@
+//! Cable detection in the measurement band: the fast path.
+//!
+//! 1. **Coarse scan** of every `coarse_step`-th row with a two-sided line filter
+//!    `r(x) = min(I(x−k), I(x+k)) − I(x)` (for a dark cable). It responds only to features
+//!    narrower than 2k that are darker than *both* sides, so illumination gradients, step
+//!    edges (a wall) and wide blobs (a bracket) give nothing. The threshold is set from
+//!    each row's noise (MAD of pixel differences).
+//! 2. **Blob linking**: candidates chain across coarse rows within a slope bound. A chain
+//!    is a cable only if it spans most of the band; among several, the one continuous with
+//!    the previous frame's line wins. Two equally good chains and no history give
+//!    `Ambiguous`, never a guess.
+//! 3. **Sub-pixel centreline**: in a window around the coarse line, each row's
+//!    intensity-weighted centroid over a local linear background, then a second, narrower
+//!    pass around it.
+//! With the previous frame's line, stage 3 runs first around it (tracking). Stages 1–2 run
+//! only if that fails to confirm the cable over most of the band: a lost track, a first
+//! frame, or a jump.
+//!
+//! 4. **Robust line fit** `x = a + b (y − y_mid)` with residual trimming, to flag the row
+//!    count and the residual. Angles use the *points*, undistorted (see `measure`).
+//!
+//! The band is borrowed from the frame (row stride), never copied.
+
+/// A pixel type the detector reads.
+pub trait Pixel: Copy {
+    /// The value as f32 (grey levels, any full scale).
+    fn value(self) -> f32;
+}
+impl Pixel for u8 {
+    #[inline]
+    fn value(self) -> f32 {
+        self as f32
+    }
+}
+impl Pixel for u16 {
+    #[inline]
+    fn value(self) -> f32 {
+        self as f32
+    }
+}
+impl Pixel for f32 {
+    #[inline]
+    fn value(self) -> f32 {
+        self
+    }
+}
+
+/// A borrowed view of the band rows of a mono frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Band<'a, P> {
+    data: &'a [P],
+    stride: usize,
+    width: usize,
+    rows: usize,
+    top: usize,
+}
+
+impl<'a, P: Pixel> Band<'a, P> {
+    /// View rows `top .. top + rows` of a frame `width` wide with row `stride` (elements).
+    /// `None` if the band does not fit in the data.
+    pub fn new(frame: &'a [P], width: usize, stride: usize, top: usize, rows: usize) -> Option<Self> {
+        if width == 0 || rows == 0 || stride < width {
+            return None;
+        }
+        let start = top.checked_mul(stride)?;
+        let end = (top + rows - 1).checked_mul(stride)?.checked_add(width)?;
+        if end > frame.len() {
+            return None;
+        }
+        Some(Self { data: &frame[start..end], stride, width, rows, top })
+    }
+
+    /// Row `r` of the band (0-based within the band).
+    #[inline]
+    pub fn row(&self, r: usize) -> &'a [P] {
+        &self.data[r * self.stride..r * self.stride + self.width]
+    }
+
+    /// Width (px).
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Rows in the band.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// First frame row of the band.
+    pub fn top(&self) -> usize {
+        self.top
+    }
+}
+
+/// Detector settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorParams {
+    /// Dark cable on light background (`true`) or the reverse.
+    pub dark: bool,
+    /// Expected cable width in the image (px); sets the filter half-span.
+    pub cable_width_px: f64,
+    /// Coarse scan row step.
+    pub coarse_step: usize,
+    /// Largest cable slope |dx/dy| accepted (px per row): 0.6 ≈ 31°.
+    pub max_slope: f64,
+    /// Fraction of coarse rows a chain must cover to be the cable.
+    pub min_span: f64,
+    /// Minimum response (grey levels) whatever the noise.
+    pub min_contrast: f32,
+    /// Threshold in multiples of the row noise σ.
+    pub noise_factor: f32,
+    /// Rows averaged into each coarse row (halves the noise at 4, for low-contrast cables).
+    pub coarse_average: usize,
+}
+
+impl Default for DetectorParams {
+    fn default() -> Self {
+        Self { dark: true, cable_width_px: 3.0, coarse_step: 8, max_slope: 0.6, min_span: 0.7, min_contrast: 6.0, noise_factor: 5.0, coarse_average: 4 }
+    }
+}
+
+/// Why a frame gave no measurement (the frame gets `valid = 0`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rejection {
+    /// No blob spans the band: the cable is not in view.
+    NoCable,
+    /// Two or more blobs look like the cable and nothing tells them apart.
+    Ambiguous,
+    /// The chain was found but too few rows gave a centroid.
+    TooFewRows,
+}
+
+impl std::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Rejection::NoCable => "no cable in view",
+            Rejection::Ambiguous => "two cable-like blobs",
+            Rejection::TooFewRows => "too few rows measured",
+        })
+    }
+}
+
+/// A detected cable in one frame (full-frame pixel coordinates).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detection {
+    /// Sub-pixel centre `(x, y)` of each row kept by the robust fit.
+    pub points: Vec<(f64, f64)>,
+    /// Fitted line: `x = a + b (y − y_mid)`.
+    pub a: f64,
+    /// Slope dx/dy.
+    pub b: f64,
+    /// Row about which the line is centred.
+    pub y_mid: f64,
+    /// RMS residual of the kept rows (px).
+    pub rms_px: f64,
+    /// Fraction of band rows kept (0..1): the per-frame quality figure.
+    pub coverage: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    x: f32,
+    y: f32,
+    strength: f32,
+}
+
+#[derive(Debug, Clone)]
+struct Chain {
+    pts: Vec<Candidate>,
+    strength: f32,
+}
+
+impl Chain {
+    fn predict(&self, y: f32) -> f32 {
+        let n = self.pts.len();
+        let last = self.pts[n - 1];
+        if n < 2 {
+            return last.x;
+        }
+        let first = self.pts[n.saturating_sub(4)];
+        let dy = last.y - first.y;
+        if dy.abs() < 1e-3 {
+            return last.x;
+        }
+        last.x + (last.x - first.x) / dy * (y - last.y)
+    }
+}
+
+/// The detector, with the previous frame's line for continuity.
+#[derive(Debug, Clone)]
+pub struct Detector {
+    /// Settings.
+    pub params: DetectorParams,
+    previous: Option<(f64, f64, f64)>,
+    scratch: Vec<f32>,
+}
+
+impl Detector {
+    /// A detector with no history.
+    pub fn new(params: DetectorParams) -> Self {
+        Self { params, previous: None, scratch: Vec::new() }
+    }
+
+    /// Forget the previous frame (after a gap or a seek).
+    pub fn reset(&mut self) {
+        self.previous = None;
+    }
+
+    fn half_span(&self) -> usize {
+        (self.params.cable_width_px * 0.5 + 3.0).ceil() as usize
+    }
+
+    /// Find the cable in a band.
+    pub fn detect<P: Pixel>(&mut self, band: &Band<'_, P>) -> Result<Detection, Rejection> {
+        let result = self.detect_inner(band);
+        self.previous = result.as_ref().ok().map(|d| (d.a, d.b, d.y_mid));
+        result
+    }
+
+    fn detect_inner<P: Pixel>(&mut self, band: &Band<'_, P>) -> Result<Detection, Rejection> {
+        let p = self.params;
+        let k = self.half_span();
+        let w = band.width();
+        if w < 4 * k + 4 || band.rows() < 8 {
+            return Err(Rejection::NoCable);
+        }
+        let sign = if p.dark { 1.0f32 } else { -1.0 };
+        let ym_band = band.rows() as f64 / 2.0;
+        // Frame noise from the middle row; per-row peaks must clear 3σ (and min_contrast/2).
+        self.scratch.clear();
+        self.scratch.extend(band.row(band.rows() / 2).iter().map(|v| v.value()));
+        let sigma = row_noise(&self.scratch);
+        let peak_min = (3.0 * sigma).max(0.5 * p.min_contrast);
+        // Tracking: the cable moves a pixel or two between frames, so the previous line is
+        // a coarse line already. Accept it only if the fine stage confirms it well.
+        if let Some((pa, pb, pym)) = self.previous {
+            let a_band = pa + pb * (ym_band + band.top() as f64 - pym);
+            if let Ok(d) = self.fine(band, a_band, pb, sign, peak_min, true) {
+                if d.coverage >= p.min_span && d.rms_px < 1.0 {
+                    return Ok(d);
+                }
+            }
+        }
+        // ---- 1. coarse scan
+        let step = p.coarse_step.max(1);
+        let mut coarse_rows = Vec::new();
+        let mut r = step / 2;
+        while r < band.rows() {
+            coarse_rows.push(r);
+            r += step;
+        }
+        let mut per_row: Vec<Vec<Candidate>> = Vec::with_capacity(coarse_rows.len());
+        let row_buf = &mut self.scratch;
+        let n_avg = p.coarse_average.clamp(1, band.rows());
+        for &r in &coarse_rows {
+            // Average `coarse_average` rows (dark cable → peak of −I).
+            let r0 = r.saturating_sub(n_avg / 2).min(band.rows() - n_avg);
+            row_buf.clear();
+            row_buf.extend(band.row(r0).iter().map(|v| v.value()));
+            for rr in r0 + 1..r0 + n_avg {
+                for (acc, v) in row_buf.iter_mut().zip(band.row(rr)) {
+                    *acc += v.value();
+                }
+            }
+            let scale = -sign / n_avg as f32;
+            for v in row_buf.iter_mut() {
+                *v *= scale;
+            }
+            let thr = p.min_contrast.max(p.noise_factor * sigma / (n_avg as f32).sqrt());
+            let mut cands = Vec::new();
+            let mut x = k;
+            while x < w - k {
+                let c = row_buf[x];
+                let resp = c - row_buf[x - k].max(row_buf[x + k]);
+                if resp > thr {
+                    // Walk the run and take its response-weighted centre.
+                    let (mut sx, mut sw, mut peak) = (0f32, 0f32, 0f32);
+                    let start = x;
+                    while x < w - k {
+                        let rr = row_buf[x] - row_buf[x - k].max(row_buf[x + k]);
+                        if rr <= thr * 0.5 {
+                            break;
+                        }
+                        sx += rr * x as f32;
+                        sw += rr;
+                        peak = peak.max(rr);
+                        x += 1;
+                    }
+                    if x - start <= 2 * k + 2 && sw > 0.0 {
+                        cands.push(Candidate { x: sx / sw, y: r as f32, strength: peak });
+                    }
+                }
+                x += 1;
+            }
+            per_row.push(cands);
+        }
+        // ---- 2. link into chains
+        let mut chains: Vec<Chain> = Vec::new();
+        for (i, cands) in per_row.iter().enumerate() {
+            let y = coarse_rows[i] as f32;
+            let mut taken = vec![false; chains.len()];
+            for c in cands {
+                let mut best: Option<(usize, f32)> = None;
+                for (j, ch) in chains.iter().enumerate() {
+                    if taken[j] {
+                        continue;
+                    }
+                    let last = ch.pts[ch.pts.len() - 1];
+                    let gap = y - last.y;
+                    if gap > 4.0 * step as f32 {
+                        continue;
+                    }
+                    let err = (ch.predict(y) - c.x).abs();
+                    let tol = if ch.pts.len() < 2 { p.max_slope as f32 * gap + 2.0 } else { 0.25 * gap + 2.5 };
+                    if err <= tol && best.is_none_or(|(_, e)| err < e) {
+                        best = Some((j, err));
+                    }
+                }
+                match best {
+                    Some((j, _)) => {
+                        taken[j] = true;
+                        chains[j].pts.push(*c);
+                        chains[j].strength += c.strength;
+                    }
+                    None => {
+                        chains.push(Chain { pts: vec![*c], strength: c.strength });
+                        taken.push(true);
+                    }
+                }
+            }
+        }
+        let need = (p.min_span * coarse_rows.len() as f64).ceil() as usize;
+        let mut good: Vec<(Chain, f64, f64)> = chains
+            .into_iter()
+            .filter(|c| c.pts.len() >= need.max(3))
+            .filter_map(|c| {
+                let (a, b) = fit_line(c.pts.iter().map(|q| (q.x as f64, q.y as f64)), band.rows() as f64 / 2.0)?;
+                (b.abs() <= p.max_slope).then_some((c, a, b))
+            })
+            .collect();
+        if good.is_empty() {
+            return Err(Rejection::NoCable);
+        }
+        let chosen = if good.len() == 1 {
+            good.remove(0)
+        } else if let Some((pa, pb, pym)) = self.previous {
+            // Continuity with the previous frame: nearest at the band centre.
+            let pred = pa + pb * (ym_band + band.top() as f64 - pym);
+            good.sort_by(|x, y| (x.1 - pred).abs().total_cmp(&(y.1 - pred).abs()));
+            good.remove(0)
+        } else {
+            good.sort_by(|x, y| y.0.strength.total_cmp(&x.0.strength));
+            if good[1].0.strength > 0.7 * good[0].0.strength {
+                return Err(Rejection::Ambiguous);
+            }
+            good.remove(0)
+        };
+        let (_, a0, b0) = chosen;
+        self.fine(band, a0, b0, sign, peak_min, false)
+    }
+
+    /// Stages 3 and 4 around the coarse line `x = a0 + b0 (r − rows/2)` (band rows).
+    fn fine<P: Pixel>(&self, band: &Band<'_, P>, a0: f64, b0: f64, sign: f32, peak_min: f32, tracking: bool) -> Result<Detection, Rejection> {
+        let ym_band = band.rows() as f64 / 2.0;
+        // ---- 3. sub-pixel centroids
+        let half_w = self.params.cable_width_px * 0.5;
+        let win1 = (half_w + if tracking { 6.0 } else { 4.0 }).ceil() as isize;
+        let win2 = (half_w + 2.0).ceil() as isize;
+        let mut pts = Vec::with_capacity(band.rows());
+        for r in 0..band.rows() {
+            let row = band.row(r);
+            let xp = a0 + b0 * (r as f64 - ym_band);
+            let Some(c1) = centroid(row, xp, win1, sign, peak_min) else { continue };
+            let Some(c2) = centroid(row, c1, win2, sign, peak_min) else { continue };
+            pts.push((c2, r as f64));
+        }
+        if pts.len() < band.rows() / 3 {
+            return Err(Rejection::TooFewRows);
+        }
+        // ---- 4. robust fit
+        let (mut a, mut b) = fit_line(pts.iter().copied(), ym_band).ok_or(Rejection::TooFewRows)?;
+        for _ in 0..2 {
+            let res: Vec<f64> = pts.iter().map(|(x, y)| x - (a + b * (y - ym_band))).collect();
+            let mut absr: Vec<f64> = res.iter().map(|v| v.abs()).collect();
+            absr.sort_by(f64::total_cmp);
+            let mad = absr[absr.len() / 2] * 1.4826;
+            let cut = (3.0 * mad).max(0.3);
+            let kept: Vec<(f64, f64)> = pts.iter().zip(&res).filter(|(_, r)| r.abs() <= cut).map(|(p, _)| *p).collect();
+            if kept.len() < band.rows() / 3 {
+                return Err(Rejection::TooFewRows);
+            }
+            pts = kept;
+            (a, b) = fit_line(pts.iter().copied(), ym_band).ok_or(Rejection::TooFewRows)?;
+        }
+        let rms = (pts.iter().map(|(x, y)| (x - (a + b * (y - ym_band))).powi(2)).sum::<f64>() / pts.len() as f64).sqrt();
+        let top = band.top() as f64;
+        Ok(Detection {
+            coverage: pts.len() as f64 / band.rows() as f64,
+            points: pts.into_iter().map(|(x, y)| (x, y + top)).collect(),
+            a,
+            b,
+            y_mid: ym_band + top,
+            rms_px: rms,
+        })
+    }
+}
+
+/// Noise σ of a row from the median absolute difference of neighbours.
+fn row_noise(row: &[f32]) -> f32 {
+    // Sample every 2nd pair: enough for a median, half the work.
+    let mut d: Vec<f32> = row.windows(2).step_by(2).map(|w| (w[1] - w[0]).abs()).collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mid = d.len() / 2;
+    let (_, m, _) = d.select_nth_unstable_by(mid, f32::total_cmp);
+    *m * 1.4826 / std::f32::consts::SQRT_2
+}
+
+/// Intensity-weighted centre of the cable in `row` within `x_pred ± half`, over a linear
+/// background through the window's two ends. `sign` = 1 for a dark cable.
+fn centroid<P: Pixel>(row: &[P], x_pred: f64, half: isize, sign: f32, peak_min: f32) -> Option<f64> {
+    let w = row.len() as isize;
+    let c = x_pred.round() as isize;
+    let (lo, hi) = (c - half, c + half);
+    if lo < 2 || hi > w - 3 {
+        return None;
+    }
+    let v = |x: isize| -sign * row[x as usize].value();
+    let left = (v(lo - 2) + v(lo - 1) + v(lo)) / 3.0;
+    let right = (v(hi) + v(hi + 1) + v(hi + 2)) / 3.0;
+    let span = (hi - lo) as f32;
+    let (mut sw, mut sx) = (0f64, 0f64);
+    let mut peak = 0f32;
+    for x in lo..=hi {
+        let bg = left + (right - left) * (x - lo) as f32 / span;
+        let wgt = (v(x) - bg).max(0.0);
+        peak = peak.max(wgt);
+        sw += wgt as f64;
+        sx += wgt as f64 * x as f64;
+    }
+    if sw <= 0.0 || peak < peak_min {
+        return None;
+    }
+    Some(sx / sw)
+}
+
+/// Least squares `x = a + b (y − ym)`; `None` with fewer than 2 distinct rows.
+fn fit_line(pts: impl Iterator<Item = (f64, f64)>, ym: f64) -> Option<(f64, f64)> {
+    let (mut n, mut sy, mut sx, mut syy, mut sxy) = (0f64, 0f64, 0f64, 0f64, 0f64);
+    for (x, y) in pts {
+        let yy = y - ym;
+        n += 1.0;
+        sy += yy;
+        sx += x;
+        syy += yy * yy;
+        sxy += x * yy;
+    }
+    let det = n * syy - sy * sy;
+    if n < 2.0 || det.abs() < 1e-9 {
+        return None;
+    }
+    let b = (n * sxy - sy * sx) / det;
+    let a = (sx - b * sy) / n;
+    Some((a, b))
+}

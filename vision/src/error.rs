@@ -1,0 +1,75 @@
+//! The vision crate's one error type.
+
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// Everything the vision crate can fail with.
+#[derive(Debug, Error)]
+pub enum VisionError {
+    /// `rig.toml` is not valid TOML, or has an unknown key or a wrong type.
+    #[error("rig {origin}: {message}")]
+    RigSyntax {
+        /// Where the text came from.
+        origin: String,
+        /// The parser's description (with line and key).
+        message: String,
+    },
+    /// A rig field is out of range or inconsistent with another.
+    #[error("rig field `{field}`: {message}")]
+    RigField {
+        /// Dotted field name, as in the file (`camera.x.roi_top`).
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file or folder could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The OS error or what was missing.
+        message: String,
+    },
+    /// A `frames.csv` or `truth.csv` is malformed.
+    #[error("{path} line {line}: {message}")]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// An image could not be decoded or has an unusable format or size.
+    #[error("frame {path}: {message}")]
+    Frame {
+        /// The frame file (or source description).
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// OpenCV reported an error (capture, decoding, image processing).
+    #[error("OpenCV: {0}")]
+    OpenCv(String),
+    /// A live source could not be opened or stopped delivering.
+    #[error("source {source_name}: {message}")]
+    Source {
+        /// The source as written in the rig.
+        source_name: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl From<opencv::Error> for VisionError {
+    fn from(e: opencv::Error) -> Self {
+        VisionError::OpenCv(e.to_string())
+    }
+}
+
+/// Shorthand for results in this crate.
+pub type Result<T> = std::result::Result<T, VisionError>;
+
+pub(crate) fn field(field: &str, message: impl Into<String>) -> VisionError {
+    VisionError::RigField { field: field.to_string(), message: message.into() }
+}

@@ -1,0 +1,92 @@
+//! From a detection to angles: undistort the fitted *points* (not the image), fit the line
+//! in normalised coordinates, back-project it to a plane, and intersect the two cameras'
+//! planes (or fall back to one view, flagged).
+
+use crate::camera::CameraModel;
+use crate::detect::Detection;
+use crate::geometry::{angle_from_one_plane, angles_from_two_planes, plane_normal_in_world, Axis, NormalizedLine};
+use nalgebra::{Point2, Vector2, Vector3};
+
+/// One camera's measurement of the cable plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneMeasurement {
+    /// Capture time (ns).
+    pub t_ns: i64,
+    /// Unit normal of the cable plane, world frame.
+    pub normal_in_world: Vector3<f64>,
+    /// Fraction of band rows used (0..1).
+    pub coverage: f64,
+    /// RMS residual of the line fit (px).
+    pub rms_px: f64,
+}
+
+/// Undistort the detection's points and fit `x_n = a + b y_n` in normalised coordinates.
+pub fn normalized_line(cam: &CameraModel, det: &Detection) -> Option<NormalizedLine> {
+    let (mut n, mut sy, mut sx, mut syy, mut sxy) = (0f64, 0f64, 0f64, 0f64, 0f64);
+    let pts: Vec<Point2<f64>> = det.points.iter().map(|(x, y)| cam.undistort(&Point2::new(*x, *y))).collect();
+    let ym = pts.iter().map(|p| p.y).sum::<f64>() / pts.len().max(1) as f64;
+    for p in &pts {
+        let yy = p.y - ym;
+        n += 1.0;
+        sy += yy;
+        sx += p.x;
+        syy += yy * yy;
+        sxy += p.x * yy;
+    }
+    let det_ = n * syy - sy * sy;
+    if n < 2.0 || det_.abs() < 1e-18 {
+        return None;
+    }
+    let b = (n * sxy - sy * sx) / det_;
+    let a = (sx - b * sy) / n;
+    Some(NormalizedLine { point: Point2::new(a, ym), direction: Vector2::new(b, 1.0) })
+}
+
+/// The plane measurement of one frame.
+pub fn plane_measurement(cam: &CameraModel, det: &Detection, t_ns: i64) -> Option<PlaneMeasurement> {
+    let line = normalized_line(cam, det)?;
+    Some(PlaneMeasurement { t_ns, normal_in_world: plane_normal_in_world(cam, &line), coverage: det.coverage, rms_px: det.rms_px })
+}
+
+/// How an angle sample was obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Both planes intersected: exact.
+    TwoView,
+    /// Only camera x: θ_X from its plane with θ_Y assumed (last known or 0); θ_Y absent.
+    SingleX,
+    /// Only camera y.
+    SingleY,
+    /// Nothing measured.
+    Invalid,
+}
+
+/// The swing at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingEstimate {
+    /// θ_X (rad), if measured.
+    pub theta_x: Option<f64>,
+    /// θ_Y (rad), if measured.
+    pub theta_y: Option<f64>,
+    /// How.
+    pub method: Method,
+}
+
+/// Combine the two cameras' planes. `assumed` gives the other angle for a single view.
+pub fn combine(x: Option<&Vector3<f64>>, y: Option<&Vector3<f64>>, assumed: Vector2<f64>) -> SwingEstimate {
+    match (x, y) {
+        (Some(nx), Some(ny)) => match angles_from_two_planes(nx, ny) {
+            Some(t) => SwingEstimate { theta_x: Some(t.x), theta_y: Some(t.y), method: Method::TwoView },
+            None => SwingEstimate { theta_x: None, theta_y: None, method: Method::Invalid },
+        },
+        (Some(nx), None) => match angle_from_one_plane(nx, Axis::X, assumed.y) {
+            Some(t) => SwingEstimate { theta_x: Some(t), theta_y: None, method: Method::SingleX },
+            None => SwingEstimate { theta_x: None, theta_y: None, method: Method::Invalid },
+        },
+        (None, Some(ny)) => match angle_from_one_plane(ny, Axis::Y, assumed.x) {
+            Some(t) => SwingEstimate { theta_x: None, theta_y: Some(t), method: Method::SingleY },
+            None => SwingEstimate { theta_x: None, theta_y: None, method: Method::Invalid },
+        },
+        (None, None) => SwingEstimate { theta_x: None, theta_y: None, method: Method::Invalid },
+    }
+}
