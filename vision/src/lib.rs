@@ -9,8 +9,12 @@ pub mod detect;
 pub mod error;
 pub mod geometry;
 pub mod measure;
+pub mod offline;
+pub mod overlay;
+pub mod recording;
 pub mod render;
 pub mod rig;
+pub mod synth;
 
 pub use camera::CameraModel;
 pub use error::{Result, VisionError};

@@ -1,0 +1,209 @@
+//! Recording folders (DESIGN.md): `rig.toml`, `cam_x/`, `cam_y/` with `frames.csv`
+//! (`file,t_ns`) and image files, and `truth.csv` (`t_ns,theta_x,theta_y[,visible]`) for
+//! synthetic recordings.
+
+use crate::error::{Result, VisionError};
+use crate::geometry::Axis;
+use std::path::{Path, PathBuf};
+
+/// The folder name of a camera.
+pub fn camera_dir(axis: Axis) -> &'static str {
+    match axis {
+        Axis::X => "cam_x",
+        Axis::Y => "cam_y",
+    }
+}
+
+/// One entry of `frames.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameEntry {
+    /// Image file (absolute, or relative to the working directory).
+    pub path: PathBuf,
+    /// Capture timestamp (ns).
+    pub t_ns: i64,
+}
+
+/// Read `DIR/cam_?/frames.csv`; entries in time order. Errors name the file and line.
+pub fn read_frame_index(dir: &Path, axis: Axis) -> Result<Vec<FrameEntry>> {
+    let cam_dir = dir.join(camera_dir(axis));
+    if !cam_dir.is_dir() {
+        return Err(VisionError::Io { path: cam_dir, message: "camera folder is missing".into() });
+    }
+    let csv_path = cam_dir.join("frames.csv");
+    let text = std::fs::read_to_string(&csv_path).map_err(|e| VisionError::Io { path: csv_path.clone(), message: e.to_string() })?;
+    let bad = |line: usize, message: String| VisionError::Csv { path: csv_path.clone(), line, message };
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, h)) if h.trim() == "file,t_ns" => {}
+        Some((_, h)) => return Err(bad(1, format!("header must be `file,t_ns`, found `{h}`"))),
+        None => return Err(bad(1, "empty file".into())),
+    }
+    let mut out: Vec<FrameEntry> = Vec::new();
+    for (i, line) in lines {
+        let n = i + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let Some((file, t)) = line.rsplit_once(',') else {
+            return Err(bad(n, format!("expected `file,t_ns`, found `{line}`")));
+        };
+        let t_ns: i64 = t.trim().parse().map_err(|_| bad(n, format!("t_ns `{t}` is not an integer")))?;
+        let file = file.trim();
+        if file.is_empty() {
+            return Err(bad(n, "empty file name".into()));
+        }
+        if let Some(prev) = out.last() {
+            if t_ns <= prev.t_ns {
+                return Err(bad(n, format!("timestamps must increase: {t_ns} after {}", prev.t_ns)));
+            }
+        }
+        out.push(FrameEntry { path: cam_dir.join(file), t_ns });
+    }
+    Ok(out)
+}
+
+/// One truth sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruthSample {
+    /// Time (ns).
+    pub t_ns: i64,
+    /// θ_X (rad).
+    pub theta_x: f64,
+    /// θ_Y (rad).
+    pub theta_y: f64,
+    /// The cable was visible.
+    pub visible: bool,
+}
+
+/// Read `truth.csv` if present (`Ok(None)` when absent).
+pub fn read_truth(dir: &Path) -> Result<Option<Vec<TruthSample>>> {
+    let path = dir.join("truth.csv");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| VisionError::Io { path: path.clone(), message: e.to_string() })?;
+    let bad = |line: usize, message: String| VisionError::Csv { path: path.clone(), line, message };
+    let mut lines = text.lines().enumerate();
+    let header = lines.next().map(|(_, h)| h.trim().to_string()).unwrap_or_default();
+    let has_visible = match header.as_str() {
+        "t_ns,theta_x,theta_y" => false,
+        "t_ns,theta_x,theta_y,visible" => true,
+        h => return Err(bad(1, format!("header must be `t_ns,theta_x,theta_y[,visible]`, found `{h}`"))),
+    };
+    let mut out = Vec::new();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 3 + has_visible as usize {
+            return Err(bad(i + 1, format!("expected {} fields", 3 + has_visible as usize)));
+        }
+        let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad(i + 1, format!("`{s}` is not a number")));
+        out.push(TruthSample {
+            t_ns: f[0].trim().parse().map_err(|_| bad(i + 1, format!("t_ns `{}` is not an integer", f[0])))?,
+            theta_x: num(f[1])?,
+            theta_y: num(f[2])?,
+            visible: !has_visible || f[3].trim() != "0",
+        });
+    }
+    Ok(Some(out))
+}
+
+/// Truth at `t_ns` by linear interpolation; `None` outside the samples or where hidden.
+pub fn truth_at(truth: &[TruthSample], t_ns: i64) -> Option<(f64, f64)> {
+    let i = truth.partition_point(|s| s.t_ns <= t_ns);
+    if i == 0 {
+        return None;
+    }
+    let a = truth[i - 1];
+    if a.t_ns == t_ns {
+        return a.visible.then_some((a.theta_x, a.theta_y));
+    }
+    let b = *truth.get(i)?;
+    if !(a.visible && b.visible) {
+        return None;
+    }
+    let s = (t_ns - a.t_ns) as f64 / (b.t_ns - a.t_ns) as f64;
+    Some((a.theta_x + (b.theta_x - a.theta_x) * s, a.theta_y + (b.theta_y - a.theta_y) * s))
+}
+
+/// A decoded mono frame: 8 or 16 bits per pixel.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MonoFrame {
+    /// 8-bit grey.
+    U8 {
+        /// Width (px).
+        width: usize,
+        /// Height (px).
+        height: usize,
+        /// Row-major pixels.
+        data: Vec<u8>,
+    },
+    /// 16-bit grey.
+    U16 {
+        /// Width (px).
+        width: usize,
+        /// Height (px).
+        height: usize,
+        /// Row-major pixels.
+        data: Vec<u16>,
+    },
+}
+
+impl MonoFrame {
+    /// (width, height).
+    pub fn size(&self) -> (usize, usize) {
+        match self {
+            MonoFrame::U8 { width, height, .. } | MonoFrame::U16 { width, height, .. } => (*width, *height),
+        }
+    }
+
+    /// An 8-bit copy (16-bit data scaled by 1/257), for overlays.
+    pub fn to_u8(&self) -> Vec<u8> {
+        match self {
+            MonoFrame::U8 { data, .. } => data.clone(),
+            MonoFrame::U16 { data, .. } => data.iter().map(|v| (*v / 257) as u8).collect(),
+        }
+    }
+}
+
+/// Decode an image file (PNG, TIFF, BMP, JPEG; 8/16-bit; mono or colour → luma).
+pub fn decode_frame(path: &Path) -> Result<MonoFrame> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| VisionError::Frame { path: name.clone(), message: e.to_string() })?;
+    decode_bytes(&bytes, &name)
+}
+
+/// Decode in-memory image bytes; `name` is used in errors.
+pub fn decode_bytes(bytes: &[u8], name: &str) -> Result<MonoFrame> {
+    let img = image::load_from_memory(bytes).map_err(|e| VisionError::Frame { path: name.to_string(), message: e.to_string() })?;
+    let (width, height) = (img.width() as usize, img.height() as usize);
+    use image::DynamicImage as D;
+    Ok(match img {
+        D::ImageLuma8(b) => MonoFrame::U8 { width, height, data: b.into_raw() },
+        D::ImageLuma16(b) => MonoFrame::U16 { width, height, data: b.into_raw() },
+        D::ImageRgb16(_) | D::ImageRgba16(_) | D::ImageLumaA16(_) => MonoFrame::U16 { width, height, data: img.to_luma16().into_raw() },
+        other => MonoFrame::U8 { width, height, data: other.to_luma8().into_raw() },
+    })
+}
+
+/// Write `rows` of `frames.csv` for a camera folder.
+pub fn write_frame_index(cam_dir: &Path, entries: &[(String, i64)]) -> Result<()> {
+    let mut s = String::from("file,t_ns\n");
+    for (f, t) in entries {
+        s.push_str(&format!("{f},{t}\n"));
+    }
+    let p = cam_dir.join("frames.csv");
+    std::fs::write(&p, s).map_err(|e| VisionError::Io { path: p, message: e.to_string() })
+}
+
+/// Write `truth.csv`.
+pub fn write_truth(dir: &Path, truth: &[TruthSample]) -> Result<()> {
+    let mut s = String::from("t_ns,theta_x,theta_y,visible\n");
+    for t in truth {
+        s.push_str(&format!("{},{:.9e},{:.9e},{}\n", t.t_ns, t.theta_x, t.theta_y, t.visible as u8));
+    }
+    let p = dir.join("truth.csv");
+    std::fs::write(&p, s).map_err(|e| VisionError::Io { path: p, message: e.to_string() })
+}

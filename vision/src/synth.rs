@@ -1,0 +1,180 @@
+//! Synthetic recordings: render both cameras along a simulated swing (or a static angle
+//! sweep) into the recording-folder format, with `truth.csv`. Every frame's noise is
+//! seeded from `(seed, camera, index)`, so a folder is reproducible from its command.
+
+use crate::error::{Result, VisionError};
+use crate::geometry::Axis;
+use crate::recording::{camera_dir, write_frame_index, write_truth, TruthSample};
+use crate::render::{render, CableView, RenderParams};
+use crate::rig::Rig;
+use nalgebra::{Point3, Vector2};
+use std::path::Path;
+
+/// A swing history: time (s), platform position (m), projection angles (rad).
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    /// Samples in time order.
+    pub samples: Vec<(f64, Vector2<f64>, Vector2<f64>)>,
+}
+
+impl Trajectory {
+    /// From a control-crate simulation run.
+    pub fn from_run(run: &craneswing_control::Run) -> Self {
+        Self { samples: run.samples.iter().map(|s| (s.t, s.q, s.theta)).collect() }
+    }
+
+    /// State at `t` (linear interpolation, clamped to the ends).
+    pub fn at(&self, t: f64) -> Option<(Vector2<f64>, Vector2<f64>)> {
+        let s = &self.samples;
+        let i = s.partition_point(|x| x.0 <= t);
+        match (i.checked_sub(1).and_then(|j| s.get(j)), s.get(i)) {
+            (Some(a), Some(b)) => {
+                let f = (t - a.0) / (b.0 - a.0);
+                Some((a.1 + (b.1 - a.1) * f, a.2 + (b.2 - a.2) * f))
+            }
+            (Some(a), None) => Some((a.1, a.2)),
+            (None, Some(b)) => Some((b.1, b.2)),
+            (None, None) => None,
+        }
+    }
+}
+
+/// How to film it.
+#[derive(Debug, Clone)]
+pub struct SynthOptions {
+    /// Frame rate of both cameras (Hz).
+    pub fps: f64,
+    /// Camera y's frames come this much later than camera x's (s): unsynchronised cameras.
+    pub y_offset_s: f64,
+    /// First frame time (s, trajectory clock).
+    pub start_s: f64,
+    /// Length of the recording (s).
+    pub seconds: f64,
+    /// Look of the frames.
+    pub look: RenderParams,
+    /// Time ranges (s) during which the cable is hidden.
+    pub hidden: Vec<(f64, f64)>,
+    /// Frames written truncated (corrupt): camera and frame index.
+    pub corrupt: Vec<(Axis, usize)>,
+    /// 8 or 16 bits per pixel.
+    pub bit_depth: u8,
+    /// Write RGB frames instead of mono.
+    pub colour: bool,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        Self {
+            fps: 60.0,
+            y_offset_s: 0.0073,
+            start_s: 0.0,
+            seconds: 1.0,
+            look: RenderParams::default(),
+            hidden: Vec::new(),
+            corrupt: Vec::new(),
+            bit_depth: 8,
+            colour: false,
+            seed: 1,
+        }
+    }
+}
+
+/// What was written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SynthSummary {
+    /// Frames per camera.
+    pub frames: usize,
+    /// Cameras written.
+    pub cameras: usize,
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> VisionError {
+    VisionError::Io { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// Write a recording folder: `rig.toml`, `cam_x/`, `cam_y/` (those the rig has), `truth.csv`.
+/// `progress(done, total)` is called after each frame.
+pub fn write_recording(dir: &Path, rig: &Rig, traj: &Trajectory, opts: &SynthOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<SynthSummary> {
+    if !(opts.fps > 0.0 && opts.seconds > 0.0) {
+        return Err(VisionError::RigField { field: "fps/seconds".into(), message: "must be positive".into() });
+    }
+    if opts.bit_depth != 8 && opts.bit_depth != 16 {
+        return Err(VisionError::RigField { field: "bit_depth".into(), message: "must be 8 or 16".into() });
+    }
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let rig_path = dir.join("rig.toml");
+    std::fs::write(&rig_path, rig.to_toml()).map_err(|e| io(&rig_path, e))?;
+    let n = (opts.seconds * opts.fps).round() as usize;
+    let cams: Vec<_> = [Axis::X, Axis::Y].into_iter().filter_map(|a| rig.camera(a).map(|c| (a, c))).collect();
+    let total = n * cams.len();
+    let hidden = |t: f64| opts.hidden.iter().any(|(a, b)| t >= *a && t < *b);
+    let mut done = 0;
+    for (axis, cam) in &cams {
+        let cam_dir = dir.join(camera_dir(*axis));
+        std::fs::create_dir_all(&cam_dir).map_err(|e| io(&cam_dir, e))?;
+        let offset = if *axis == Axis::Y { opts.y_offset_s } else { 0.0 };
+        let mut index = Vec::with_capacity(n);
+        for k in 0..n {
+            let t = opts.start_s + k as f64 / opts.fps + offset;
+            let (q, theta) = traj.at(t).ok_or_else(|| io(dir, "empty trajectory"))?;
+            let view = CableView { attachment: Point3::new(q.x, q.y, 0.0), theta, visible: !hidden(t) };
+            let seed = opts.seed.wrapping_mul(1_000_003).wrapping_add((*axis as u64) << 32).wrapping_add(k as u64);
+            let frame = render(cam, rig.cable_length, rig.cable_diameter, &view, &opts.look, seed);
+            let name = format!("{k:06}.png");
+            let path = cam_dir.join(&name);
+            let (w, h) = (frame.width as u32, frame.height as u32);
+            let mut bytes = Vec::new();
+            let enc = std::io::Cursor::new(&mut bytes);
+            let result = match (opts.bit_depth, opts.colour) {
+                (8, false) => image::GrayImage::from_raw(w, h, frame.to_u8()).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png)),
+                (8, true) => {
+                    let rgb: Vec<u8> = frame.to_u8().iter().flat_map(|v| [*v, *v, (*v as f32 * 0.92) as u8]).collect();
+                    image::RgbImage::from_raw(w, h, rgb).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png))
+                }
+                (_, false) => image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, frame.to_u16()).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png)),
+                (_, true) => {
+                    let rgb: Vec<u16> = frame.to_u16().iter().flat_map(|v| [*v, *v, (*v as f32 * 0.92) as u16]).collect();
+                    image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(w, h, rgb).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png))
+                }
+            };
+            match result {
+                Some(Ok(())) => {}
+                Some(Err(e)) => return Err(io(&path, e)),
+                None => return Err(io(&path, "frame buffer size mismatch")),
+            }
+            if opts.corrupt.contains(&(*axis, k)) {
+                bytes.truncate(bytes.len() / 2);
+            }
+            std::fs::write(&path, &bytes).map_err(|e| io(&path, e))?;
+            index.push((name, (t * 1e9).round() as i64));
+            done += 1;
+            progress(done, total);
+        }
+        write_frame_index(&cam_dir, &index)?;
+    }
+    // Truth at the trajectory's own rate over the recording (plus a frame either side).
+    let (t0, t1) = (opts.start_s - 1.0 / opts.fps, opts.start_s + opts.seconds + opts.y_offset_s + 1.0 / opts.fps);
+    let truth: Vec<TruthSample> = traj
+        .samples
+        .iter()
+        .filter(|s| s.0 >= t0 && s.0 <= t1)
+        .map(|s| TruthSample { t_ns: (s.0 * 1e9).round() as i64, theta_x: s.2.x, theta_y: s.2.y, visible: !hidden(s.0) })
+        .collect();
+    write_truth(dir, &truth)?;
+    Ok(SynthSummary { frames: n, cameras: cams.len() })
+}
+
+/// A static sweep: each pose `(θ_X, θ_Y)` held for `hold_s`, the platform still at `q`.
+/// Film it with `y_offset_s` well inside `hold_s` so both cameras see the same pose.
+pub fn sweep_trajectory(poses: &[(f64, f64)], hold_s: f64, q: Vector2<f64>) -> Trajectory {
+    let mut samples = Vec::new();
+    for (k, (tx, ty)) in poses.iter().enumerate() {
+        let t0 = k as f64 * hold_s;
+        for j in 0..=((hold_s * 1000.0).round() as usize - 1) {
+            samples.push((t0 + j as f64 * 1e-3, q, Vector2::new(*tx, *ty)));
+        }
+    }
+    Trajectory { samples }
+}
