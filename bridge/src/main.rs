@@ -261,8 +261,9 @@ fn run_render(a: RenderArgs) -> Result<()> {
         let v = [-0.15, -0.075, 0.0, 0.075, 0.15];
         let poses: Vec<(f64, f64)> = v.iter().flat_map(|x| v.iter().map(move |y| (*x, *y))).collect();
         let hold = 1.0 / a.fps;
+        // Synchronised cameras a quarter into each hold: both see the same pose.
         opts.start_s = 0.25 * hold;
-        opts.y_offset_s = 0.25 * hold;
+        opts.y_offset_s = 0.0;
         opts.seconds = poses.len() as f64 * hold;
         sweep_trajectory(&poses, hold, nalgebra::Vector2::new(0.03, -0.02))
     } else {

@@ -149,7 +149,9 @@ pub fn process_camera(entries: &[FrameEntry], cam: &CameraConfig, rig: &Rig, ove
     out
 }
 
-/// Camera y's plane at `t_ns`, interpolated between bracketing valid frames.
+/// Camera y's plane at `t_ns`, interpolated between bracketing valid frames no more than
+/// `max_gap_ns` apart. A plane older than that, or past the last frame, is not used: it
+/// would be an extrapolated angle.
 fn y_plane_at(ys: &[FrameResult], t_ns: i64, max_gap_ns: i64) -> Option<(Vector3<f64>, f64)> {
     let i = ys.partition_point(|f| f.t_ns <= t_ns);
     let before = ys[..i].iter().rev().find(|f| f.normal.is_some())?;
@@ -164,8 +166,8 @@ fn y_plane_at(ys: &[FrameResult], t_ns: i64, max_gap_ns: i64) -> Option<(Vector3
             let s = (t_ns - ta) as f64 / (a.t_ns - ta) as f64;
             Some(((na + (nb - na) * s).normalize(), before.coverage.min(a.coverage)))
         }
-        // Exactly at the last frame, or just after it within half the gap.
-        _ if t_ns - ta <= max_gap_ns / 2 => Some((na, before.coverage)),
+        // No extrapolation: only an exact timestamp match stands without a later frame.
+        _ if t_ns == ta => Some((na, before.coverage)),
         _ => None,
     }
 }

@@ -126,24 +126,7 @@ pub fn write_recording(dir: &Path, rig: &Rig, traj: &Trajectory, opts: &SynthOpt
             let path = cam_dir.join(&name);
             let (w, h) = (frame.width as u32, frame.height as u32);
             let mut bytes = Vec::new();
-            let enc = std::io::Cursor::new(&mut bytes);
-            let result = match (opts.bit_depth, opts.colour) {
-                (8, false) => image::GrayImage::from_raw(w, h, frame.to_u8()).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png)),
-                (8, true) => {
-                    let rgb: Vec<u8> = frame.to_u8().iter().flat_map(|v| [*v, *v, (*v as f32 * 0.92) as u8]).collect();
-                    image::RgbImage::from_raw(w, h, rgb).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png))
-                }
-                (_, false) => image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, frame.to_u16()).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png)),
-                (_, true) => {
-                    let rgb: Vec<u16> = frame.to_u16().iter().flat_map(|v| [*v, *v, (*v as f32 * 0.92) as u16]).collect();
-                    image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(w, h, rgb).map(|i| i.write_to(&mut { enc }, image::ImageFormat::Png))
-                }
-            };
-            match result {
-                Some(Ok(())) => {}
-                Some(Err(e)) => return Err(io(&path, e)),
-                None => return Err(io(&path, "frame buffer size mismatch")),
-            }
+            encode_png(&mut bytes, &frame, w, h, opts.bit_depth, opts.colour).map_err(|e| io(&path, e))?;
             if opts.corrupt.contains(&(*axis, k)) {
                 bytes.truncate(bytes.len() / 2);
             }
@@ -164,6 +147,28 @@ pub fn write_recording(dir: &Path, rig: &Rig, traj: &Trajectory, opts: &SynthOpt
         .collect();
     write_truth(dir, &truth)?;
     Ok(SynthSummary { frames: n, cameras: cams.len() })
+}
+
+fn encode_png(out: &mut Vec<u8>, frame: &crate::render::Frame, w: u32, h: u32, bit_depth: u8, colour: bool) -> std::result::Result<(), image::ImageError> {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::{ExtendedColorType, ImageEncoder};
+    let enc = PngEncoder::new_with_quality(out, CompressionType::Best, FilterType::Adaptive);
+    let tint = |v: f32| v * 0.92;
+    match (bit_depth, colour) {
+        (8, false) => enc.write_image(&frame.to_u8(), w, h, ExtendedColorType::L8),
+        (8, true) => {
+            let rgb: Vec<u8> = frame.to_u8().iter().flat_map(|v| [*v, *v, tint(*v as f32) as u8]).collect();
+            enc.write_image(&rgb, w, h, ExtendedColorType::Rgb8)
+        }
+        (_, false) => {
+            let ne: Vec<u8> = frame.to_u16().iter().flat_map(|v| v.to_ne_bytes()).collect();
+            enc.write_image(&ne, w, h, ExtendedColorType::L16)
+        }
+        (_, true) => {
+            let ne: Vec<u8> = frame.to_u16().iter().flat_map(|v| [*v, *v, tint(*v as f32) as u16]).flat_map(|v| v.to_ne_bytes()).collect();
+            enc.write_image(&ne, w, h, ExtendedColorType::Rgb16)
+        }
+    }
 }
 
 /// A static sweep: each pose `(θ_X, θ_Y)` held for `hold_s`, the platform still at `q`.
