@@ -90,3 +90,38 @@ pub fn combine(x: Option<&Vector3<f64>>, y: Option<&Vector3<f64>>, assumed: Vect
         (None, None) => SwingEstimate { theta_x: None, theta_y: None, method: Method::Invalid },
     }
 }
+
+/// Live pairing of unsynchronised cameras: each camera-x plane is combined with the
+/// *newest* camera-y plane, if that is no older than `max_age_ns`. Otherwise it gives the
+/// single-view fallback. (Offline processing interpolates instead; see `offline`.)
+#[derive(Debug, Clone)]
+pub struct LivePairer {
+    /// Oldest camera-y plane still used (ns).
+    pub max_age_ns: i64,
+    newest_y: Option<PlaneMeasurement>,
+    assumed: Vector2<f64>,
+}
+
+impl LivePairer {
+    /// A pairer with no data yet.
+    pub fn new(max_age_ns: i64) -> Self {
+        Self { max_age_ns, newest_y: None, assumed: Vector2::zeros() }
+    }
+
+    /// Record a camera-y plane.
+    pub fn push_y(&mut self, m: PlaneMeasurement) {
+        if self.newest_y.is_none_or(|y| m.t_ns >= y.t_ns) {
+            self.newest_y = Some(m);
+        }
+    }
+
+    /// Combine a camera-x plane (at its own timestamp) with the newest y plane.
+    pub fn pair_x(&mut self, x: &PlaneMeasurement) -> SwingEstimate {
+        let y = self.newest_y.filter(|y| (x.t_ns - y.t_ns).abs() <= self.max_age_ns);
+        let est = combine(Some(&x.normal_in_world), y.as_ref().map(|y| &y.normal_in_world), self.assumed);
+        if est.method == Method::TwoView {
+            self.assumed = Vector2::new(est.theta_x.unwrap_or(0.0), est.theta_y.unwrap_or(0.0));
+        }
+        est
+    }
+}

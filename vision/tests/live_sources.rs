@@ -130,3 +130,33 @@ fn full_queue_drops_the_oldest_frames() {
     assert_eq!(frames, vec![29], "only the newest frame is left");
     assert_eq!(handle.stop(), 29, "frames 0..=28 were dropped and counted");
 }
+
+/// A camera that stops delivering (every grab fails): the thread reports the errors, then
+/// `End`, and quits by itself.
+#[test]
+fn a_camera_that_stops_delivering_ends_the_stream() {
+    struct Dead(u32);
+    impl FrameSource for Dead {
+        fn next_frame(&mut self) -> craneswing_vision::Result<Option<craneswing_vision::source::TimedFrame>> {
+            self.0 += 1;
+            Err(craneswing_vision::VisionError::Source { source_name: "dead".into(), message: format!("timeout {}", self.0) })
+        }
+        fn describe(&self) -> String {
+            "dead".into()
+        }
+    }
+    let handle = spawn_capture(Box::new(Dead(0)), "cam-dead", 64).unwrap();
+    let mut errors = 0;
+    loop {
+        match handle.rx.recv().unwrap() {
+            CaptureEvent::Error(e) => {
+                errors += 1;
+                assert!(e.to_string().contains("dead"));
+            }
+            CaptureEvent::End => break,
+            CaptureEvent::Frame(_) => panic!("no frames from a dead camera"),
+        }
+    }
+    assert_eq!(errors, 30);
+    assert_eq!(handle.stop(), 0);
+}

@@ -78,3 +78,18 @@ fn clutter_and_low_contrast_are_handled() {
         assert!((t.theta_x.unwrap() - 0.07).abs() < 1e-3 && (t.theta_y.unwrap() + 0.05).abs() < 1e-3, "{t:?} with {p:?}");
     }
 }
+
+#[test]
+fn light_cable_on_dark_background_is_measured() {
+    let text = RIG.replace("polarity = \"dark\"", "polarity = \"light\"");
+    let rig = Rig::from_toml_str(&text, "rig").unwrap();
+    let view = CableView { attachment: Point3::new(0.0, 0.03, 0.0), theta: Vector2::new(-0.09, 0.06), visible: true };
+    let p = RenderParams { background: 60.0, contrast: 1.5, ..RenderParams::default() };
+    let params = |cam: &craneswing_vision::CameraConfig| craneswing_vision::offline::detector_params(cam, rig.cable_diameter);
+    let nx = measure(&rig, Axis::X, &view, &p, 7, &mut Detector::new(params(rig.camera_x.as_ref().unwrap()))).unwrap();
+    let ny = measure(&rig, Axis::Y, &view, &p, 8, &mut Detector::new(params(rig.camera_y.as_ref().unwrap()))).unwrap();
+    let t = combine(Some(&nx), Some(&ny), Vector2::zeros());
+    assert!((t.theta_x.unwrap() + 0.09).abs() < 5e-4 && (t.theta_y.unwrap() - 0.06).abs() < 5e-4, "{t:?}");
+    // A dark-cable detector does not see it.
+    assert!(measure(&rig, Axis::X, &view, &p, 7, &mut Detector::new(DetectorParams::default())).is_err());
+}
