@@ -21,7 +21,9 @@ demo: setup
 	$(BIN) simulate --scenario test1 --out $(OUT)
 	$(BIN) simulate --scenario test1 --obstacle --controller off,drc --out $(OUT)
 	$(BIN) simulate --scenario test2 --out $(OUT)
-	@echo "plots and CSV time series in $(OUT)/"
+	$(BIN) render --rig testdata/rig_default.toml --scenario test1 --from 0.2 --seconds 2 --out $(OUT)/recording
+	$(BIN) offline $(OUT)/recording --overlay $(OUT)/overlay --stats
+	@echo "plots, CSV time series, a synthetic recording and its overlays in $(OUT)/"
 
 test: setup
 	$(CARGO) test --workspace
