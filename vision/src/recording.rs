@@ -207,3 +207,49 @@ pub fn write_truth(dir: &Path, truth: &[TruthSample]) -> Result<()> {
     let p = dir.join("truth.csv");
     std::fs::write(&p, s).map_err(|e| VisionError::Io { path: p, message: e.to_string() })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn encode(img: &image::DynamicImage, fmt: image::ImageFormat) -> Vec<u8> {
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, fmt).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn every_format_and_depth_decodes_to_mono() {
+        let g8 = image::GrayImage::from_fn(16, 8, |x, y| image::Luma([(x * 10 + y) as u8]));
+        let g16 = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(16, 8, |x, y| image::Luma([(x * 2570 + y) as u16]));
+        let rgb = image::RgbImage::from_fn(16, 8, |x, _| image::Rgb([(x * 10) as u8; 3]));
+        let cases = [
+            (image::DynamicImage::ImageLuma8(g8.clone()), image::ImageFormat::Png, 8),
+            (image::DynamicImage::ImageLuma8(g8.clone()), image::ImageFormat::Tiff, 8),
+            (image::DynamicImage::ImageLuma8(g8), image::ImageFormat::Bmp, 8),
+            (image::DynamicImage::ImageRgb8(rgb.clone()), image::ImageFormat::Jpeg, 8),
+            (image::DynamicImage::ImageRgb8(rgb), image::ImageFormat::Png, 8),
+            (image::DynamicImage::ImageLuma16(g16.clone()), image::ImageFormat::Png, 16),
+            (image::DynamicImage::ImageLuma16(g16), image::ImageFormat::Tiff, 16),
+        ];
+        for (img, fmt, depth) in cases {
+            let f = decode_bytes(&encode(&img, fmt), "x").unwrap_or_else(|e| panic!("{fmt:?}: {e}"));
+            assert_eq!(f.size(), (16, 8), "{fmt:?}");
+            match (f, depth) {
+                (MonoFrame::U8 { data, .. }, 8) => assert!((data[5] as i32 - 50).abs() <= 3, "{fmt:?}: {}", data[5]),
+                (MonoFrame::U16 { data, .. }, 16) => assert_eq!(data[5], 5 * 2570),
+                (other, _) => panic!("{fmt:?}: wrong depth {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn truncated_and_garbage_bytes_are_errors_naming_the_frame() {
+        let img = image::DynamicImage::ImageLuma8(image::GrayImage::new(32, 32));
+        let png = encode(&img, image::ImageFormat::Png);
+        for bytes in [&png[..png.len() / 2], b"not an image".as_slice(), &[]] {
+            let e = decode_bytes(bytes, "cam_x/000001.png").unwrap_err();
+            assert!(e.to_string().contains("cam_x/000001.png"), "{e}");
+        }
+    }
+}

@@ -86,3 +86,26 @@ proptest! {
         }
     }
 }
+
+/// On the sweep fixture (both angles non-zero, perspective, distortion), two views beat
+/// camera x's single view with θ_Y assumed 0.
+#[test]
+fn two_views_beat_one_on_the_sweep_fixture() {
+    use craneswing_vision::{angle_from_one_plane, Axis};
+    let dir = root().join("testdata/sweep");
+    let rig = Rig::load(&dir.join("rig.toml")).unwrap();
+    let report = process_recording(&dir, &rig, &OfflineOptions::default(), &mut |_, _| {}).unwrap();
+    let truth = report.truth.clone().unwrap();
+    let (rms_two, _, n) = truth_errors(&report).unwrap();
+    assert_eq!(n, 50);
+    let single: Vec<f64> = report
+        .frames_x
+        .iter()
+        .filter_map(|f| {
+            let (tx, _) = truth_at(&truth, f.t_ns)?;
+            Some(angle_from_one_plane(&f.normal?, Axis::X, 0.0)? - tx)
+        })
+        .collect();
+    let rms_single = (single.iter().map(|e| e * e).sum::<f64>() / single.len() as f64).sqrt();
+    assert!(rms_single > 5.0 * rms_two, "single view {rms_single} vs two views {rms_two}");
+}
