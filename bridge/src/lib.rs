@@ -4,8 +4,12 @@
 //! tables, the JSON metrics contract, CSV time series, plots). The real-time pipeline
 //! (camera threads, lock-free channel, 1 kHz DRC loop, UDP robot link) is issue 4.
 
+pub mod clock;
 pub mod error;
 pub mod plot;
+pub mod protocol;
 pub mod report;
+pub mod robot_sim;
+pub mod vcam;
 
 pub use error::BridgeError;

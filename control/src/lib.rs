@@ -25,4 +25,4 @@ pub use plant::{Barrier, Plant, PlantModel, PlantParams, PlantState};
 pub use scenario::{ControllerParams, Scenario};
 pub use sensor::{SensorParams, SwingSample, SwingSensor};
 pub use shaper::{Shaper, ShaperKind};
-pub use sim::{simulate, Controller, Metrics, Run, Sample};
+pub use sim::{metrics_of, scenario_gains, simulate, Controller, Metrics, Run, Sample};

@@ -204,6 +204,14 @@ fn unreachable_controller(c: Controller) -> ControlError {
     ControlError::InvalidField { field: "controller".into(), message: format!("{} is not a shaper", c.name()) }
 }
 
+/// The metrics of samples recorded elsewhere (e.g. a closed loop through the real-time
+/// bridge): completion is the first sample with `l − extra_delay ≥ L`.
+pub fn metrics_of(sc: &Scenario, samples: &[Sample], extra_delay: f64) -> Metrics {
+    let l_end = sc.path.end();
+    let completed_at = samples.iter().find(|s| s.l - extra_delay >= l_end).map(|s| s.t);
+    compute_metrics(sc, samples, completed_at, extra_delay)
+}
+
 fn compute_metrics(sc: &Scenario, samples: &[Sample], completed_at: Option<f64>, extra_delay: f64) -> Metrics {
     let l_end = sc.path.end();
     let swing = |s: &Sample| s.theta.norm();

@@ -203,6 +203,16 @@ impl CaptureHandle {
     }
 }
 
+impl CaptureHandle {
+    /// For a finite source: wait until the thread has ended by itself, then return the
+    /// events still queued and the number of frames dropped.
+    pub fn finish(mut self) -> (Vec<CaptureEvent>, u64) {
+        let dropped = self.join.take().and_then(|j| j.join().ok()).unwrap_or(0);
+        let events = self.rx.try_iter().collect();
+        (events, dropped)
+    }
+}
+
 impl Drop for CaptureHandle {
     fn drop(&mut self) {
         self.stop.store(true, std::sync::atomic::Ordering::Relaxed);

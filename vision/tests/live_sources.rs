@@ -91,44 +91,18 @@ fn a_missing_device_is_a_clear_error_not_a_panic() {
     assert!(e.to_string().contains("bus index"), "{e}");
 }
 
-/// A source that says when it has nothing more, so the test knows the capture thread has
-/// produced everything before it reads a single event (no sleeps).
-struct Signalling {
-    inner: FolderSource,
-    done: crossbeam_channel::Sender<()>,
-}
-
-impl FrameSource for Signalling {
-    fn next_frame(&mut self) -> craneswing_vision::Result<Option<craneswing_vision::source::TimedFrame>> {
-        let f = self.inner.next_frame()?;
-        if f.is_none() {
-            let _ = self.done.send(());
-        }
-        Ok(f)
-    }
-    fn describe(&self) -> String {
-        self.inner.describe()
-    }
-}
-
-/// A stuck consumer: the capture thread never blocks; it drops the oldest frames and the
-/// newest frame (then `End`) is what the consumer finds.
+/// A stuck consumer: the capture thread never blocks; it drops the oldest frames, and the
+/// newest frame (then `End`) is what the consumer finds. The consumer reads nothing until
+/// the thread has ended (joined, no sleeps).
 #[test]
 fn full_queue_drops_the_oldest_frames() {
-    let (done_tx, done_rx) = crossbeam_channel::bounded(1);
-    let src = Signalling { inner: FolderSource::open(&root().join("testdata/swing"), Axis::X).unwrap(), done: done_tx };
+    let src = FolderSource::open(&root().join("testdata/swing"), Axis::X).unwrap();
     let handle = spawn_capture(Box::new(src), "cam-x-folder", 2).unwrap();
-    done_rx.recv().unwrap(); // all 30 frames produced into a queue of 2
-    let mut frames = Vec::new();
-    loop {
-        match handle.rx.recv().unwrap() {
-            CaptureEvent::Frame(f) => frames.push(f.seq),
-            CaptureEvent::End => break,
-            CaptureEvent::Error(e) => panic!("{e}"),
-        }
-    }
+    let (events, dropped) = handle.finish();
+    let frames: Vec<u64> = events.iter().filter_map(|e| if let CaptureEvent::Frame(f) = e { Some(f.seq) } else { None }).collect();
     assert_eq!(frames, vec![29], "only the newest frame is left");
-    assert_eq!(handle.stop(), 29, "frames 0..=28 were dropped and counted");
+    assert!(matches!(events.last(), Some(CaptureEvent::End)));
+    assert_eq!(dropped, 29, "frames 0..=28 were dropped and counted");
 }
 
 /// A camera that stops delivering (every grab fails): the thread reports the errors, then

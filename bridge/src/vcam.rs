@@ -1,0 +1,63 @@
+//! Virtual cameras: film the robot simulator's load through the rig's camera model with
+//! the vision renderer, at a fixed rate on CLOCK_MONOTONIC, as a [`FrameSource`]. With them
+//! the whole loop (frames → vision → channel → DRC → UDP → plant) runs on one machine.
+
+use crate::clock::{monotonic_ns, sleep_until};
+use crate::robot_sim::PlantSnapshot;
+use craneswing_vision::recording::MonoFrame;
+use craneswing_vision::render::{render, CableView, RenderParams};
+use craneswing_vision::source::{FrameSource, TimedFrame};
+use craneswing_vision::{CameraConfig, Result};
+use nalgebra::Point3;
+use std::sync::{Arc, Mutex};
+
+/// One virtual camera.
+pub struct VirtualCamera {
+    cam: CameraConfig,
+    cable_length: f64,
+    cable_diameter: f64,
+    look: RenderParams,
+    snapshot: Arc<Mutex<PlantSnapshot>>,
+    period_ns: i64,
+    next_ns: i64,
+    seq: u64,
+    seed: u64,
+    end_ns: Option<i64>,
+}
+
+impl VirtualCamera {
+    /// A camera at `fps`, first frame `offset_ns` from now; it ends after `seconds` if given.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(cam: CameraConfig, cable_length: f64, cable_diameter: f64, look: RenderParams, snapshot: Arc<Mutex<PlantSnapshot>>, fps: f64, offset_ns: i64, seed: u64) -> Self {
+        let now = monotonic_ns();
+        Self { cam, cable_length, cable_diameter, look, snapshot, period_ns: (1e9 / fps) as i64, next_ns: now + offset_ns, seq: 0, seed, end_ns: None }
+    }
+
+    /// Stop delivering frames at `end_ns` (monotonic).
+    pub fn until(mut self, end_ns: i64) -> Self {
+        self.end_ns = Some(end_ns);
+        self
+    }
+}
+
+impl FrameSource for VirtualCamera {
+    fn next_frame(&mut self) -> Result<Option<TimedFrame>> {
+        if self.end_ns.is_some_and(|e| self.next_ns > e) {
+            return Ok(None);
+        }
+        sleep_until(self.next_ns);
+        // The exposure: the plant state now.
+        let t_ns = monotonic_ns();
+        let snap = self.snapshot.lock().map(|s| *s).unwrap_or_else(|p| *p.into_inner());
+        self.next_ns += self.period_ns;
+        let view = CableView { attachment: Point3::new(snap.q.x, snap.q.y, 0.0), theta: snap.theta, visible: true };
+        let f = render(&self.cam, self.cable_length, self.cable_diameter, &view, &self.look, self.seed.wrapping_add(self.seq));
+        let seq = self.seq;
+        self.seq += 1;
+        Ok(Some(TimedFrame { t_ns, seq, frame: MonoFrame::U8 { width: f.width, height: f.height, data: f.to_u8() } }))
+    }
+
+    fn describe(&self) -> String {
+        format!("virtual camera {:?}", self.cam.axis)
+    }
+}
