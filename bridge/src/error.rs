@@ -25,6 +25,12 @@ pub enum BridgeError {
         /// The CSV writer's error.
         source: csv::Error,
     },
+    /// A vision-crate error (bad rig, unreadable recording, camera failure).
+    #[error(transparent)]
+    Vision(#[from] craneswing_vision::VisionError),
+    /// An inconsistent configuration (a controller that cannot run live, a missing camera).
+    #[error("{0}")]
+    Config(String),
     /// Drawing a plot failed (including: no usable font for the labels).
     #[error("plot {path}: {message}")]
     Plot {

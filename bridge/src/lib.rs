@@ -5,7 +5,9 @@
 //! (camera threads, lock-free channel, 1 kHz DRC loop, UDP robot link) is issue 4.
 
 pub mod clock;
+pub mod demo;
 pub mod error;
+pub mod pipeline;
 pub mod plot;
 pub mod protocol;
 pub mod report;

@@ -27,6 +27,104 @@ enum Command {
     Render(RenderArgs),
     /// Measure the swing in a recorded image folder; write the angle CSV.
     Offline(OfflineArgs),
+    /// The whole closed loop on this machine: robot-sim on loopback, virtual cameras,
+    /// vision, DRC at 1 kHz and the UDP link; compares off and drc.
+    Demo(DemoArgs),
+    /// A simulated industrial position controller speaking the robot-link protocol.
+    RobotSim(RobotSimArgs),
+    /// The real thing: the rig's cameras, vision, DRC at 1 kHz, the robot over UDP.
+    Live(LiveArgs),
+    /// Save the rig's cameras to a recording folder with timestamps.
+    Record(RecordArgs),
+}
+
+#[derive(clap::Args)]
+struct LiveArgs {
+    /// Rig file naming live sources (v4l2:, dc1394:, gstreamer:, file:).
+    #[arg(long)]
+    rig: PathBuf,
+    /// The robot controller's address (protocol v1, docs/protocol.md).
+    #[arg(long)]
+    robot: std::net::SocketAddr,
+    /// Built-in scenario or scenario TOML: the planned path and controller settings.
+    #[arg(long)]
+    scenario: String,
+    /// off (stream the plan) or drc.
+    #[arg(long, default_value = "drc")]
+    controller: String,
+    /// Control log, one row per 1 ms step: t, θ, τ, l, reference and actual position.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Swing data older than this (ms) is stale: the reference holds on the path.
+    #[arg(long, default_value_t = 100)]
+    stale_ms: u64,
+    /// Robot link silence (ms) that counts as lost.
+    #[arg(long, default_value_t = 100)]
+    link_timeout_ms: u64,
+    /// Stop after this many seconds (default: plan end + residual window).
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Open an overlay window (needs a display and an OpenCV highgui build).
+    #[arg(long)]
+    show: bool,
+}
+
+#[derive(clap::Args)]
+struct RecordArgs {
+    /// Rig file naming live sources.
+    #[arg(long)]
+    rig: PathBuf,
+    /// Output recording folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// How long to record (s).
+    #[arg(long)]
+    seconds: f64,
+}
+
+#[derive(clap::Args)]
+struct DemoArgs {
+    /// Built-in scenario or scenario TOML.
+    #[arg(long, default_value = "test2")]
+    scenario: String,
+    /// Controllers: off, drc (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "off,drc")]
+    controller: Vec<String>,
+    /// Put the default obstacle on the path.
+    #[arg(long)]
+    obstacle: bool,
+    /// Rig of the virtual cameras (default: testdata/rig_small.toml, built in).
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// Virtual camera frame rate (Hz).
+    #[arg(long, default_value_t = 60.0)]
+    fps: f64,
+    /// One JSON object per run: the simulate keys plus frames, valid_fraction,
+    /// latency_us_p50, latency_us_p99 (capture → reference out) and loop_jitter_us_p99.
+    #[arg(long)]
+    json: bool,
+    /// Write the logs (CSV) and plots here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct RobotSimArgs {
+    /// Address to listen on, e.g. 127.0.0.1:7400.
+    #[arg(long)]
+    listen: std::net::SocketAddr,
+    /// Scenario whose plant and start point the robot uses.
+    #[arg(long, default_value = "test1")]
+    scenario: String,
+    /// Put the default obstacle on the path.
+    #[arg(long)]
+    obstacle: bool,
+    /// Stop after this many seconds (default: until a STOP reference).
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Watchdog (ms): hold the last reference after this much silence.
+    #[arg(long, default_value_t = 50)]
+    watchdog_ms: u64,
 }
 
 #[derive(clap::Args)]
@@ -157,6 +255,10 @@ fn main() {
         Command::Simulate(a) => run_simulate(a),
         Command::Render(a) => run_render(a),
         Command::Offline(a) => run_offline(a),
+        Command::Demo(a) => run_demo(a),
+        Command::RobotSim(a) => run_robot_sim(a),
+        Command::Live(a) => run_live(a),
+        Command::Record(a) => run_record(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
@@ -311,5 +413,183 @@ fn run_offline(a: OfflineArgs) -> Result<()> {
             println!("error_rad rms={rms:.3e} max={max:.3e} n={n}");
         }
     }
+    Ok(())
+}
+
+fn run_demo(a: DemoArgs) -> Result<()> {
+    let mut sc = load_scenario(&a.scenario)?;
+    if a.obstacle && sc.barrier.is_none() {
+        sc.add_obstacle(1, 0.75).context("--obstacle")?;
+    }
+    let rig = match &a.rig {
+        Some(p) => Rig::load(p)?,
+        None => Rig::from_toml_str(craneswing_bridge::demo::DEFAULT_RIG, "built-in rig_small.toml")?,
+    };
+    let controllers = parse_controllers(&a.controller)?;
+    let mut runs = Vec::new();
+    for c in controllers {
+        if !a.json {
+            eprintln!("running {} with {} in real time ({:.1} s)…", sc.name, c.name(), sc.start_time + sc.plan_end() + sc.residual_window);
+        }
+        let r = craneswing_bridge::demo::closed_loop(&sc, &rig, c, &RenderParams::default(), a.fps)?;
+        if let Some(e) = &r.pipeline.error {
+            eprintln!("warning: {} run ended early: {e}", c.name());
+        }
+        runs.push(r);
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if a.json {
+        for r in &runs {
+            writeln!(out, "{}", craneswing_bridge::demo::demo_json(r))?;
+        }
+    } else {
+        let plain: Vec<_> = runs.iter().map(|r| r.run.clone()).collect();
+        write!(out, "{}", report::comparison_table(&plain))?;
+        for r in &runs {
+            writeln!(out, "{}", craneswing_bridge::demo::pipeline_summary(r))?;
+        }
+    }
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let prefix = format!("demo-{}{}", sc.name, if sc.barrier.is_some() { "-obstacle" } else { "" });
+        let mut plain = Vec::new();
+        for r in &runs {
+            let p = dir.join(format!("{prefix}_{}.csv", r.run.controller.name()));
+            report::write_run_csv(&r.run, &p)?;
+            let mut run = r.run.clone();
+            run.scenario = prefix.clone();
+            plain.push(run);
+        }
+        let files = plot::scenario_plots(&plain, &sc.path, dir)?;
+        if !a.json {
+            writeln!(out, "wrote {} CSV logs and {} plots to {}", runs.len(), files.len(), dir.display())?;
+        }
+    }
+    Ok(())
+}
+
+fn run_robot_sim(a: RobotSimArgs) -> Result<()> {
+    use craneswing_bridge::robot_sim::{RobotSim, RobotSimConfig};
+    let mut sc = load_scenario(&a.scenario)?;
+    if a.obstacle && sc.barrier.is_none() {
+        sc.add_obstacle(1, 0.75).context("--obstacle")?;
+    }
+    let sim = RobotSim::spawn(RobotSimConfig {
+        listen: a.listen,
+        plant: sc.plant,
+        start: sc.path.start(),
+        barrier: sc.barrier,
+        watchdog_ns: a.watchdog_ms as i64 * 1_000_000,
+        record: false,
+        silent_after_ticks: None,
+    })
+    .with_context(|| format!("binding {}", a.listen))?;
+    eprintln!("robot-sim listening on {} (protocol v{}, watchdog {} ms)", sim.addr(), craneswing_bridge::protocol::VERSION, a.watchdog_ms);
+    let end = a.seconds.map(|s| craneswing_bridge::clock::monotonic_ns() + (s * 1e9) as i64);
+    while !sim.finished() && end.is_none_or(|e| craneswing_bridge::clock::monotonic_ns() < e) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let r = sim.stop();
+    println!(
+        "robot-sim: {} ticks, {} overruns, {} watchdog ticks; link {} accepted, {} duplicates, {} old, {} lost, {} malformed{}",
+        r.ticks, r.overruns, r.watchdog_ticks, r.link.accepted, r.link.duplicates, r.link.old, r.link.lost, r.link.malformed,
+        if r.stopped_by_controller { "; stopped by the controller" } else { "" }
+    );
+    Ok(())
+}
+
+fn live_sources(rig: &Rig) -> Result<Vec<(Axis, Box<dyn craneswing_vision::source::FrameSource>)>> {
+    use craneswing_vision::source::CaptureSource;
+    let mut v: Vec<(Axis, Box<dyn craneswing_vision::source::FrameSource>)> = Vec::new();
+    for axis in [Axis::X, Axis::Y] {
+        if let Some(cam) = rig.camera(axis) {
+            if cam.source == craneswing_vision::SourceSpec::Folder {
+                bail!("camera {axis:?} has source = \"folder\": a live run needs a camera (v4l2:, dc1394:, gstreamer:, file:); use `offline` for recordings");
+            }
+            v.push((axis, Box::new(CaptureSource::open(cam)?)));
+        }
+    }
+    Ok(v)
+}
+
+fn run_live(a: LiveArgs) -> Result<()> {
+    use craneswing_bridge::pipeline::{run_pipeline, PipelineConfig};
+    if a.show {
+        eprintln!("warning: --show needs OpenCV highgui, which this build leaves out; use `record` then `offline --overlay` to look at frames");
+    }
+    let rig = Rig::load(&a.rig)?;
+    let sc = load_scenario(&a.scenario)?;
+    let c = match a.controller.as_str() {
+        "off" => Controller::Off,
+        "drc" => Controller::Drc,
+        o => bail!("live runs `off` or `drc`, not `{o}`"),
+    };
+    let mut cfg = PipelineConfig::new(rig.clone(), sc, c, a.robot);
+    cfg.stale_after_ns = a.stale_ms as i64 * 1_000_000;
+    cfg.link_timeout_ns = a.link_timeout_ms as i64 * 1_000_000;
+    cfg.max_seconds = a.seconds;
+    let report = run_pipeline(&cfg, live_sources(&rig)?)?;
+    if let Some(p) = &a.log {
+        craneswing_bridge::report::write_live_log(&report, p)?;
+    }
+    let lat = percentiles(&report.capture_to_ref_us);
+    println!(
+        "{} control steps; frames x {} / y {}; capture→reference p50 {} µs; stale ticks {}; link {} accepted, {} lost",
+        report.log.len(), report.frames[0], report.frames[1],
+        lat.map_or("n/a".into(), |l| format!("{:.0}", l.0)), report.stale_ticks, report.link.accepted, report.link.lost
+    );
+    if let Some(e) = report.error {
+        bail!("{e}");
+    }
+    Ok(())
+}
+
+fn run_record(a: RecordArgs) -> Result<()> {
+    use craneswing_vision::recording::{camera_dir, write_frame_index, MonoFrame};
+    use craneswing_vision::source::{spawn_capture, CaptureEvent};
+    let rig = Rig::load(&a.rig)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    std::fs::write(a.out.join("rig.toml"), rig.to_toml())?;
+    let mut threads = Vec::new();
+    for (axis, src) in live_sources(&rig)? {
+        let name = if axis == Axis::X { "record-x" } else { "record-y" };
+        let handle = spawn_capture(src, name, 256)?;
+        let dir = a.out.join(camera_dir(axis));
+        std::fs::create_dir_all(&dir)?;
+        let seconds = a.seconds;
+        threads.push(std::thread::Builder::new().name(format!("{name}-writer")).spawn(move || -> Result<(usize, u64)> {
+            let mut index = Vec::new();
+            let mut first = None;
+            loop {
+                match handle.rx.recv() {
+                    Ok(CaptureEvent::Frame(f)) => {
+                        let t0 = *first.get_or_insert(f.t_ns);
+                        if (f.t_ns - t0) as f64 / 1e9 > seconds {
+                            break;
+                        }
+                        let file = format!("{:06}.png", index.len());
+                        let path = dir.join(&file);
+                        let (w, h) = f.frame.size();
+                        match f.frame {
+                            MonoFrame::U8 { data, .. } => image::GrayImage::from_raw(w as u32, h as u32, data).context("frame size")?.save(&path)?,
+                            MonoFrame::U16 { data, .. } => image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w as u32, h as u32, data).context("frame size")?.save(&path)?,
+                        }
+                        index.push((file, f.t_ns));
+                    }
+                    Ok(CaptureEvent::Error(e)) => eprintln!("warning: {e}"),
+                    Ok(CaptureEvent::End) | Err(_) => break,
+                }
+            }
+            write_frame_index(&dir, &index)?;
+            let n = index.len();
+            Ok((n, handle.stop()))
+        })?);
+    }
+    for t in threads {
+        let (n, dropped) = t.join().map_err(|_| anyhow::anyhow!("a writer thread panicked"))??;
+        println!("recorded {n} frames ({dropped} dropped by a full queue)");
+    }
+    println!("recording in {}", a.out.display());
     Ok(())
 }

@@ -89,3 +89,30 @@ pub fn write_run_csv(run: &Run, path: &Path) -> Result<()> {
     w.flush().map_err(|source| BridgeError::Io { path: path.to_path_buf(), source })?;
     Ok(())
 }
+
+/// Write a live run's control log (CSV, SI, one row per 1 ms step):
+/// `t,theta_x,theta_y,swing_age_s,tau,l,x_ref,y_ref,x,y,flags` (t from the loop start;
+/// angles empty while stale, positions empty before the robot's first state).
+pub fn write_live_log(report: &crate::pipeline::PipelineReport, path: &Path) -> Result<()> {
+    let csv_err = |source| BridgeError::Csv { path: path.to_path_buf(), source };
+    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+    w.write_record(["t", "theta_x", "theta_y", "swing_age_s", "tau", "l", "x_ref", "y_ref", "x", "y", "flags"]).map_err(csv_err)?;
+    let f = |v: f64| if v.is_finite() { format!("{v:.9e}") } else { String::new() };
+    for r in &report.log {
+        w.write_record([
+            format!("{:.6}", (r.t_ns - report.start_ns) as f64 / 1e9),
+            f(r.theta.x),
+            f(r.theta.y),
+            if r.swing_age_ns >= 0 { format!("{:.6}", r.swing_age_ns as f64 / 1e9) } else { String::new() },
+            f(r.tau),
+            f(r.l),
+            f(r.q_ref.x),
+            f(r.q_ref.y),
+            f(r.q.x),
+            f(r.q.y),
+            r.flags.to_string(),
+        ])
+        .map_err(csv_err)?;
+    }
+    w.flush().map_err(|source| BridgeError::Io { path: path.to_path_buf(), source })
+}

@@ -34,6 +34,8 @@ pub struct RobotSimConfig {
     pub watchdog_ns: i64,
     /// Keep a per-tick record of the true state (for the demo's metrics).
     pub record: bool,
+    /// Fault injection: stop answering after this many ticks (the plant keeps running).
+    pub silent_after_ticks: Option<u64>,
 }
 
 /// The plant state, as published each tick.
@@ -180,7 +182,8 @@ fn run(socket: UdpSocket, mut plant: Plant, cfg: RobotSimConfig, snapshot: Arc<M
         if cfg.record {
             report.record.push(snap);
         }
-        if let Some(p) = peer {
+        let silent = cfg.silent_after_ticks.is_some_and(|n| report.ticks > n);
+        if let Some(p) = peer.filter(|_| !silent) {
             seq = seq.wrapping_add(1);
             let mut st = status::STOPPED * stop_now as u32;
             if held {

@@ -1,0 +1,110 @@
+//! The whole loop on one machine: a robot simulator on loopback, virtual cameras filming
+//! its load, the vision pipeline, the DRC loop and the UDP link, in real time.
+
+use crate::error::{BridgeError, Result};
+use crate::pipeline::{run_pipeline, PipelineConfig, PipelineReport};
+use crate::robot_sim::{RobotSim, RobotSimConfig, RobotSimReport};
+use crate::vcam::VirtualCamera;
+use craneswing_control::{metrics_of, Controller, Run, Sample, Scenario};
+use craneswing_vision::offline::percentiles;
+use craneswing_vision::render::RenderParams;
+use craneswing_vision::source::FrameSource;
+use craneswing_vision::{Axis, Rig};
+use serde_json::{json, Value};
+
+/// The rig the demo films with unless told otherwise (`testdata/rig_small.toml`).
+pub const DEFAULT_RIG: &str = include_str!("../../testdata/rig_small.toml");
+
+/// One closed-loop run.
+pub struct ClosedLoopRun {
+    /// Samples merged from the robot's true state and the controller's log, with metrics.
+    pub run: Run,
+    /// The pipeline's own measurements.
+    pub pipeline: PipelineReport,
+    /// The robot simulator's report.
+    pub robot: RobotSimReport,
+}
+
+/// Run `sc` with `controller` through robot-sim + virtual cameras + pipeline.
+pub fn closed_loop(sc: &Scenario, rig: &Rig, controller: Controller, look: &RenderParams, fps: f64) -> Result<ClosedLoopRun> {
+    let mut plant = sc.plant;
+    plant.cable_length = rig.cable_length;
+    let robot = RobotSim::spawn(RobotSimConfig {
+        listen: "127.0.0.1:0".parse().map_err(|_| BridgeError::Config("loopback".into()))?,
+        plant,
+        start: sc.path.start(),
+        barrier: sc.barrier,
+        watchdog_ns: 50_000_000,
+        record: true,
+        silent_after_ticks: None,
+    })
+    .map_err(|e| BridgeError::Io { path: "robot-sim".into(), source: e })?;
+    let cfg = PipelineConfig::new(rig.clone(), sc.clone(), controller, robot.addr());
+    let max_s = cfg.max_seconds.unwrap_or(sc.start_time + sc.plan_end() + sc.residual_window + 1.0);
+    let end_ns = crate::clock::monotonic_ns() + ((max_s + 2.0) * 1e9) as i64;
+    let mut sources: Vec<(Axis, Box<dyn FrameSource>)> = Vec::new();
+    for (axis, offset_ns) in [(Axis::X, 0), (Axis::Y, 7_300_000)] {
+        if let Some(cam) = rig.camera(axis) {
+            let seed = if axis == Axis::X { 11 } else { 22 };
+            let v = VirtualCamera::new(cam.clone(), rig.cable_length, rig.cable_diameter, *look, robot.snapshot_handle(), fps, offset_ns, seed).until(end_ns);
+            sources.push((axis, Box::new(v)));
+        }
+    }
+    let pipeline = run_pipeline(&cfg, sources)?;
+    let robot_report = robot.stop();
+    let run = merge(sc, controller, &pipeline, &robot_report);
+    Ok(ClosedLoopRun { run, pipeline, robot: robot_report })
+}
+
+/// Robot-side truth (θ, platform, load) joined with the controller's τ, l and reference
+/// at the same instant, on the pipeline's clock.
+fn merge(sc: &Scenario, controller: Controller, p: &PipelineReport, r: &RobotSimReport) -> Run {
+    let mut samples = Vec::with_capacity(r.record.len());
+    for snap in r.record.iter().filter(|s| s.t_ns >= p.start_ns) {
+        let i = p.log.partition_point(|row| row.t_ns <= snap.t_ns);
+        let Some(row) = i.checked_sub(1).and_then(|i| p.log.get(i)) else { continue };
+        samples.push(Sample {
+            t: (snap.t_ns - p.start_ns) as f64 / 1e9,
+            theta: snap.theta,
+            theta_meas: (!row.theta.x.is_nan()).then_some(row.theta),
+            tau: row.tau,
+            l: row.l,
+            q_ref: row.q_ref,
+            q: snap.q,
+            load: snap.load,
+            contact: snap.contact,
+        });
+    }
+    let metrics = metrics_of(sc, &samples, 0.0);
+    Run { scenario: sc.name.clone(), controller, samples, metrics, gains: None }
+}
+
+/// The `demo --json` object: the `simulate --json` keys plus the pipeline's figures.
+pub fn demo_json(c: &ClosedLoopRun) -> Value {
+    let mut v = crate::report::metrics_json(&c.run);
+    let p = &c.pipeline;
+    let lat = percentiles(&p.capture_to_ref_us);
+    let jit = percentiles(&p.jitter_us);
+    if let Some(obj) = v.as_object_mut() {
+        obj.insert("frames".into(), json!(p.frames[0] + p.frames[1]));
+        obj.insert("valid_fraction".into(), json!(if p.samples.0 > 0 { p.samples.1 as f64 / p.samples.0 as f64 } else { 0.0 }));
+        obj.insert("latency_us_p50".into(), json!(lat.map(|l| l.0)));
+        obj.insert("latency_us_p99".into(), json!(lat.map(|l| l.2)));
+        obj.insert("loop_jitter_us_p99".into(), json!(jit.map(|j| j.2)));
+    }
+    v
+}
+
+/// Human summary of the pipeline figures.
+pub fn pipeline_summary(c: &ClosedLoopRun) -> String {
+    let p = &c.pipeline;
+    let f = |v: &[f64]| percentiles(v).map_or("n/a".to_string(), |(a, b, c, d)| format!("p50 {a:.0} p90 {b:.0} p99 {c:.0} max {d:.0}"));
+    format!(
+        "{}: frames x {} ({} valid), y {} ({} valid); capture→measure µs {}; measure→DRC µs {}; capture→reference µs {}; loop jitter µs {}; overruns {}; stale ticks {}; link: {} accepted, {} lost{}",
+        c.run.controller.name(),
+        p.frames[0], p.frames_valid[0], p.frames[1], p.frames_valid[1],
+        f(&p.capture_to_measure_us), f(&p.measure_to_drc_us), f(&p.capture_to_ref_us), f(&p.jitter_us),
+        p.overruns, p.stale_ticks, p.link.accepted, p.link.lost,
+        p.error.as_ref().map_or(String::new(), |e| format!("; error: {e}")),
+    )
+}

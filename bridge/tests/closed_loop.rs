@@ -1,0 +1,182 @@
+//! The whole loop on loopback, in real time: robot-sim + virtual cameras + vision + DRC +
+//! UDP. These assert behaviour (swing reduced, reference held on the path, clean stop),
+//! never timing.
+
+use craneswing_bridge::demo::{closed_loop, DEFAULT_RIG};
+use craneswing_bridge::pipeline::{run_pipeline, PipelineConfig};
+use craneswing_bridge::protocol::{ref_flags, Packet, Reference};
+use craneswing_bridge::robot_sim::{RobotSim, RobotSimConfig};
+use craneswing_bridge::vcam::VirtualCamera;
+use craneswing_control::{Controller, PlannedPath, Polyline, Scenario};
+use craneswing_vision::render::RenderParams;
+use craneswing_vision::source::FrameSource;
+use craneswing_vision::{Axis, Rig};
+use nalgebra::Vector2;
+use std::net::UdpSocket;
+use std::time::Duration;
+
+fn rig() -> Rig {
+    Rig::from_toml_str(DEFAULT_RIG, "rig_small").unwrap()
+}
+
+/// An L-shaped path of 1.2 s with a 1.5 s residual window.
+fn short() -> Scenario {
+    let mut sc = Scenario::test1();
+    sc.name = "short".into();
+    sc.path = PlannedPath::Polyline(Polyline::with_axis_speed(vec![Vector2::zeros(), Vector2::new(0.06, 0.0), Vector2::new(0.06, 0.06)], 0.1).unwrap());
+    sc.residual_window = 1.5;
+    sc
+}
+
+fn robot(sc: &Scenario, silent_after_ticks: Option<u64>) -> RobotSim {
+    RobotSim::spawn(RobotSimConfig {
+        listen: "127.0.0.1:0".parse().unwrap(),
+        plant: sc.plant,
+        start: sc.path.start(),
+        barrier: sc.barrier,
+        watchdog_ns: 50_000_000,
+        record: true,
+        silent_after_ticks,
+    })
+    .unwrap()
+}
+
+fn cameras(rig: &Rig, sim: &RobotSim, seconds: f64) -> Vec<(Axis, Box<dyn FrameSource>)> {
+    let end = craneswing_bridge::clock::monotonic_ns() + (seconds * 1e9) as i64;
+    [(Axis::X, 0i64), (Axis::Y, 7_300_000)]
+        .into_iter()
+        .map(|(a, off)| {
+            let cam = rig.camera(a).unwrap().clone();
+            let v = VirtualCamera::new(cam, rig.cable_length, rig.cable_diameter, RenderParams::default(), sim.snapshot_handle(), 60.0, off, 5).until(end);
+            (a, Box::new(v) as Box<dyn FrameSource>)
+        })
+        .collect()
+}
+
+/// Measured (`craneswing demo` on the same path, twice): max swing 3.56° → 2.23° (×1.6),
+/// RMS while moving 1.74° → 0.91° (×1.9), as `simulate` predicts (3.56° → 2.24°, 1.74° → 0.91°).
+#[test]
+fn drc_lowers_the_swing_with_vision_in_the_loop() {
+    let sc = short();
+    let rig = rig();
+    let off = closed_loop(&sc, &rig, Controller::Off, &RenderParams::default(), 60.0).unwrap();
+    let drc = closed_loop(&sc, &rig, Controller::Drc, &RenderParams::default(), 60.0).unwrap();
+    let (mo, md) = (&off.run.metrics, &drc.run.metrics);
+    assert!(mo.rms_swing_moving_rad / md.rms_swing_moving_rad >= 1.6, "rms off {mo:?} drc {md:?}");
+    assert!(mo.max_swing_rad / md.max_swing_rad >= 1.3, "max off {mo:?} drc {md:?}");
+    assert!(md.completion_s.is_some());
+    // The vision really was in the loop: nearly every frame measured.
+    let p = &drc.pipeline;
+    assert!(p.frames[0] > 100 && p.frames_valid[0] as f64 >= 0.98 * p.frames[0] as f64, "{:?} {:?}", p.frames, p.frames_valid);
+    assert!(p.error.is_none());
+    // Every reference sent lies on the planned path.
+    for row in &p.log {
+        assert!(sc.path.distance_to(row.q_ref) < 1e-9);
+    }
+}
+
+/// The cameras stop after 1.0 s: from then on the reference holds its point on the path
+/// (flagged stale), and the robot never leaves the path.
+#[test]
+fn stale_swing_data_holds_the_reference_on_the_path() {
+    let sc = short();
+    let rig = rig();
+    let sim = robot(&sc, None);
+    let mut cfg = PipelineConfig::new(rig.clone(), sc.clone(), Controller::Drc, sim.addr());
+    cfg.max_seconds = Some(2.0);
+    let srcs = cameras(&rig, &sim, 1.0);
+    let report = run_pipeline(&cfg, srcs).unwrap();
+    sim.stop();
+    let stale: Vec<_> = report.log.iter().filter(|r| r.flags & ref_flags::STALE_SWING != 0).collect();
+    let last_fresh = report.log.iter().rposition(|r| r.flags & ref_flags::STALE_SWING == 0).unwrap();
+    let tail = &report.log[last_fresh + 1..];
+    assert!(tail.len() > 500, "the last {} ticks are stale", tail.len());
+    assert!(stale.len() >= tail.len());
+    let l0 = tail[0].l;
+    for r in tail {
+        assert_eq!(r.l, l0, "l frozen while stale");
+        assert!(r.flags & ref_flags::HOLD != 0);
+        assert!(sc.path.distance_to(r.q_ref) < 1e-9);
+    }
+    assert!(l0 > 0.0 && l0 < sc.plan_end(), "held mid-path at l = {l0}");
+}
+
+/// The robot stops answering after 0.8 s: the loop holds the reference, reports the error
+/// and stops cleanly with a STOP reference.
+#[test]
+fn silent_robot_link_holds_the_reference_and_stops_cleanly() {
+    let sc = short();
+    let rig = rig();
+    let sim = robot(&sc, Some(800));
+    let cfg = PipelineConfig::new(rig.clone(), sc.clone(), Controller::Drc, sim.addr());
+    let srcs = cameras(&rig, &sim, 4.0);
+    let report = run_pipeline(&cfg, srcs).unwrap();
+    let robot_report = sim.stop();
+    let err = report.error.clone().expect("link loss is reported");
+    assert!(err.contains("silent"), "{err}");
+    let first_hold = report.log.iter().position(|r| r.flags & ref_flags::HOLD != 0 && r.flags & ref_flags::STALE_SWING == 0).unwrap();
+    let held = &report.log[first_hold..];
+    assert!(held.iter().all(|r| r.l == held[0].l && sc.path.distance_to(r.q_ref) < 1e-9));
+    // Stopped within two link timeouts of the silence, not at the plan's end.
+    let secs = (report.log.last().unwrap().t_ns - report.start_ns) as f64 / 1e9;
+    assert!(secs < 0.8 + 0.5, "ran {secs} s");
+    assert!(robot_report.stopped_by_controller, "the robot received the final STOP reference");
+}
+
+/// test1 with the obstacle through the full loop: DRC stops the platform against it.
+#[test]
+fn obstacle_stops_the_platform_through_the_full_loop() {
+    let mut sc = Scenario::test1();
+    sc.add_obstacle(1, 0.75).unwrap();
+    let rig = rig();
+    let sim = robot(&sc, None);
+    let mut cfg = PipelineConfig::new(rig.clone(), sc.clone(), Controller::Drc, sim.addr());
+    cfg.max_seconds = Some(6.0);
+    let report = run_pipeline(&cfg, cameras(&rig, &sim, 6.5)).unwrap();
+    let rr = sim.stop();
+    let contact = rr.record.iter().position(|s| s.contact).expect("the load reaches the obstacle");
+    let dir = Vector2::new(0.1655, 0.167).normalize();
+    let at = |i: usize| rr.record[i].q.dot(&dir);
+    let further = (contact..rr.record.len()).map(at).fold(f64::MIN, f64::max) - at(contact);
+    assert!(further < 0.025, "platform went {further} m past the contact");
+    let ls: Vec<f64> = report.log[report.log.len() - 1500..].iter().map(|r| r.l).collect();
+    let spread = ls.iter().cloned().fold(f64::MIN, f64::max) - ls.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread < 0.05, "l wanders {spread} s while blocked");
+    assert!(ls[0] < sc.plan_end(), "never completes");
+}
+
+/// The robot simulator ignores malformed, replayed and duplicate packets.
+#[test]
+fn robot_sim_rejects_bad_packets() {
+    let sc = short();
+    let sim = robot(&sc, None);
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    sock.connect(sim.addr()).unwrap();
+    let refp = |seq: u32, x: f64| Packet::Reference(Reference { session: 42, seq, t_ns: 0, x, y: 0.0, flags: 0 }).encode();
+    let wait_ack = |seq: u32| {
+        let mut buf = [0u8; 256];
+        loop {
+            let n = sock.recv(&mut buf).expect("state packets arrive");
+            if let Ok(Packet::State(s)) = Packet::decode(&buf[..n]) {
+                if s.ack_seq == seq {
+                    return s;
+                }
+            }
+        }
+    };
+    sock.send(&refp(5, 0.01)).unwrap();
+    wait_ack(5);
+    sock.send(&refp(5, 0.50)).unwrap(); // duplicate
+    sock.send(&refp(3, 0.50)).unwrap(); // replay of an older seq
+    sock.send(b"garbage").unwrap();
+    let mut bad = refp(9, 0.5);
+    bad[30] ^= 0xff; // corrupted in transit
+    sock.send(&bad).unwrap();
+    sock.send(&refp(6, 0.02)).unwrap();
+    wait_ack(6);
+    let q_ref = sim.snapshot_handle().lock().unwrap().q_ref;
+    assert_eq!(q_ref, Vector2::new(0.02, 0.0));
+    let r = sim.stop();
+    assert_eq!((r.link.duplicates, r.link.old, r.link.malformed), (1, 1, 2), "{:?}", r.link);
+}
