@@ -95,3 +95,46 @@ fn shipped_scenario_files_run() {
         assert!(out.status.success(), "{f}: {}", String::from_utf8_lossy(&out.stderr));
     }
 }
+
+fn gst_rig(dir: &std::path::Path) -> PathBuf {
+    let text = std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../testdata/rig_small.toml")).unwrap();
+    let src = "gstreamer:videotestsrc num-buffers=20 ! video/x-raw,width=320,height=270,format=GRAY8,framerate=60/1 ! appsink";
+    let p = dir.join("rig_gst.toml");
+    std::fs::write(&p, text.replace("source = \"folder\"", &format!("source = \"{src}\""))).unwrap();
+    p
+}
+
+/// `record` from GStreamer sources writes a recording folder `offline` can read.
+#[test]
+fn record_writes_a_recording_folder_from_live_sources() {
+    let dir = scratch("record");
+    let rig = gst_rig(&dir);
+    let rec = dir.join("rec");
+    let out = craneswing().args(["record", "--seconds", "5", "--rig"]).arg(&rig).arg("--out").arg(&rec).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for cam in ["cam_x", "cam_y"] {
+        let idx = std::fs::read_to_string(rec.join(cam).join("frames.csv")).unwrap();
+        let t: Vec<i64> = idx.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        assert_eq!(t.len(), 20, "{cam}: all frames of the finite source");
+        assert!(t.windows(2).all(|w| w[1] > w[0]));
+    }
+    // No cable in a test pattern: offline runs and marks every sample invalid.
+    let out = craneswing().arg("offline").arg(&rec).args(["--out"]).arg(dir.join("a.csv")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("a.csv")).unwrap();
+    assert!(csv.lines().skip(1).all(|l| l.split(',').nth(3) == Some("0")));
+}
+
+/// `live` against a robot that is not there: a clear error, a clean exit, no panic.
+#[test]
+fn live_with_no_robot_reports_it() {
+    let dir = scratch("live");
+    let rig = gst_rig(&dir);
+    let out = craneswing().args(["live", "--robot", "127.0.0.1:9", "--scenario", "test1", "--seconds", "3", "--rig"]).arg(&rig).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("never answered") && err.contains("127.0.0.1:9"), "{err}");
+    let out = craneswing().args(["live", "--robot", "127.0.0.1:9", "--scenario", "test1", "--rig"]).arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../testdata/rig_small.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("folder"));
+}
