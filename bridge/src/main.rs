@@ -125,6 +125,16 @@ struct RobotSimArgs {
     /// Watchdog (ms): hold the last reference after this much silence.
     #[arg(long, default_value_t = 50)]
     watchdog_ms: u64,
+    /// Serve virtual cameras of the load: camera x on 127.0.0.1:PORT, camera y on PORT+1
+    /// (raw GRAY8 over TCP, read by a GStreamer `tcpclientsrc` source).
+    #[arg(long)]
+    serve_cameras: Option<u16>,
+    /// Rig of the virtual cameras (default: testdata/rig_small.toml, built in).
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// With --serve-cameras: write a rig file whose sources read the served cameras.
+    #[arg(long)]
+    rig_out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -486,9 +496,37 @@ fn run_robot_sim(a: RobotSimArgs) -> Result<()> {
     })
     .with_context(|| format!("binding {}", a.listen))?;
     eprintln!("robot-sim listening on {} (protocol v{}, watchdog {} ms)", sim.addr(), craneswing_bridge::protocol::VERSION, a.watchdog_ms);
+    let mut cams = Vec::new();
+    if let Some(port) = a.serve_cameras {
+        use craneswing_bridge::vcam::{gstreamer_source_for, serve_camera, VirtualCamera};
+        let mut rig = match &a.rig {
+            Some(p) => Rig::load(p)?,
+            None => Rig::from_toml_str(craneswing_bridge::demo::DEFAULT_RIG, "built-in rig_small.toml")?,
+        };
+        for (axis, off, p) in [(Axis::X, 0i64, port), (Axis::Y, 7_300_000, port.wrapping_add(1))] {
+            let Some(cam) = rig.camera(axis).cloned() else { continue };
+            let listener = std::net::TcpListener::bind(("127.0.0.1", p)).with_context(|| format!("binding camera port {p}"))?;
+            let v = VirtualCamera::new(cam.clone(), rig.cable_length, rig.cable_diameter, RenderParams::default(), sim.snapshot_handle(), 60.0, off, p as u64);
+            cams.push(serve_camera(v, if axis == Axis::X { "vcam-x" } else { "vcam-y" }, listener)?);
+            let src = gstreamer_source_for(&cam, p, 60.0);
+            eprintln!("camera {axis:?} on 127.0.0.1:{p}: source = \"{src}\"");
+            let c = if axis == Axis::X { rig.camera_x.as_mut() } else { rig.camera_y.as_mut() };
+            if let Some(c) = c {
+                c.source = craneswing_vision::SourceSpec::Gstreamer(src.trim_start_matches("gstreamer:").to_string());
+                c.source_text = src;
+            }
+        }
+        if let Some(p) = &a.rig_out {
+            std::fs::write(p, rig.to_toml()).with_context(|| format!("writing {}", p.display()))?;
+            eprintln!("wrote {}", p.display());
+        }
+    }
     let end = a.seconds.map(|s| craneswing_bridge::clock::monotonic_ns() + (s * 1e9) as i64);
     while !sim.finished() && end.is_none_or(|e| craneswing_bridge::clock::monotonic_ns() < e) {
         std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    for c in cams {
+        c.stop();
     }
     let r = sim.stop();
     println!(

@@ -61,3 +61,45 @@ impl FrameSource for VirtualCamera {
         format!("virtual camera {:?}", self.cam.axis)
     }
 }
+
+/// Serve a virtual camera's frames over TCP as a raw GRAY8 byte stream (frame after frame,
+/// `width × height` bytes each) on `127.0.0.1:port`, so another process can read it as a
+/// GStreamer source (see [`gstreamer_source_for`]). One client at a time. A slow client
+/// loses the oldest frames, never stalls the robot.
+pub fn serve_camera(cam: VirtualCamera, name: &str, listener: std::net::TcpListener) -> std::io::Result<craneswing_vision::source::CaptureHandle> {
+    let handle = craneswing_vision::source::spawn_capture(Box::new(cam), name, 4)?;
+    let rx = handle.rx.clone();
+    std::thread::Builder::new().name(format!("{name}-tcp")).spawn(move || {
+        use craneswing_vision::source::CaptureEvent;
+        use std::io::Write;
+        for conn in listener.incoming() {
+            let Ok(mut conn) = conn else { continue };
+            let _ = conn.set_nodelay(true);
+            // Skip what queued up while nobody listened: start with fresh frames.
+            while rx.try_recv().is_ok() {}
+            loop {
+                match rx.recv() {
+                    Ok(CaptureEvent::Frame(f)) => {
+                        let MonoFrame::U8 { data, .. } = f.frame else { continue };
+                        if conn.write_all(&data).is_err() {
+                            break; // client left: wait for the next one
+                        }
+                    }
+                    Ok(CaptureEvent::Error(_)) => {}
+                    Ok(CaptureEvent::End) | Err(_) => return,
+                }
+            }
+        }
+    })?;
+    Ok(handle)
+}
+
+/// The rig `source` string that reads [`serve_camera`]'s stream.
+pub fn gstreamer_source_for(cam: &CameraConfig, port: u16, fps: f64) -> String {
+    format!(
+        "gstreamer:tcpclientsrc host=127.0.0.1 port={port} ! rawvideoparse width={} height={} format=gray8 framerate={}/1 ! appsink sync=false",
+        cam.width,
+        cam.height,
+        fps.round() as u32
+    )
+}

@@ -180,3 +180,41 @@ fn robot_sim_rejects_bad_packets() {
     let r = sim.stop();
     assert_eq!((r.link.duplicates, r.link.old, r.link.malformed), (1, 1, 2), "{:?}", r.link);
 }
+
+/// The robot simulator's cameras served over TCP and read back as GStreamer sources
+/// (`tcpclientsrc ! rawvideoparse ! appsink`), the way `robot-sim --serve-cameras` and
+/// `live` talk across processes: the loop closes through them.
+#[test]
+fn served_virtual_cameras_close_the_loop_through_gstreamer() {
+    use craneswing_bridge::vcam::{gstreamer_source_for, serve_camera};
+    use craneswing_vision::source::CaptureSource;
+    let sc = short();
+    let mut rig = rig();
+    let sim = robot(&sc, None);
+    let mut served = Vec::new();
+    let mut sources: Vec<(Axis, Box<dyn FrameSource>)> = Vec::new();
+    for (axis, off) in [(Axis::X, 0i64), (Axis::Y, 7_300_000)] {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = listener.local_addr().unwrap().port();
+        let cam = rig.camera(axis).unwrap().clone();
+        let v = VirtualCamera::new(cam.clone(), rig.cable_length, rig.cable_diameter, RenderParams::default(), sim.snapshot_handle(), 60.0, off, 9);
+        served.push(serve_camera(v, "vcam", listener).unwrap());
+        let text = gstreamer_source_for(&cam, port, 60.0);
+        let c = if axis == Axis::X { rig.camera_x.as_mut().unwrap() } else { rig.camera_y.as_mut().unwrap() };
+        c.source = craneswing_vision::SourceSpec::parse(&text).unwrap();
+        c.source_text = text;
+        sources.push((axis, Box::new(CaptureSource::open(rig.camera(axis).unwrap()).expect("tcpclientsrc pipeline opens"))));
+    }
+    let cfg = PipelineConfig::new(rig.clone(), sc.clone(), Controller::Drc, sim.addr());
+    let report = run_pipeline(&cfg, sources).unwrap();
+    sim.stop();
+    for h in served {
+        h.stop();
+    }
+    assert!(report.error.is_none(), "{:?}", report.error);
+    for i in 0..2 {
+        assert!(report.frames[i] > 100, "camera {i}: {} frames", report.frames[i]);
+        assert!(report.frames_valid[i] as f64 >= 0.95 * report.frames[i] as f64);
+    }
+    assert!(report.log.last().unwrap().l >= sc.plan_end(), "the plan completed");
+}
