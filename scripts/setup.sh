@@ -4,7 +4,7 @@
 # plots) and a Rust toolchain. Safe to run again; does nothing when all is present.
 set -euo pipefail
 
-PKGS=(libopencv-dev clang libclang-dev pkg-config fonts-dejavu-core
+PKGS=(libopencv-dev clang libclang-dev pkg-config fonts-dejavu-core xvfb xauth
       gstreamer1.0-plugins-base gstreamer1.0-plugins-good gstreamer1.0-tools)
 
 SUDO=""

@@ -26,7 +26,7 @@ pub struct ClosedLoopRun {
 }
 
 /// Run `sc` with `controller` through robot-sim + virtual cameras + pipeline.
-pub fn closed_loop(sc: &Scenario, rig: &Rig, controller: Controller, look: &RenderParams, fps: f64) -> Result<ClosedLoopRun> {
+pub fn closed_loop(sc: &Scenario, rig: &Rig, controller: Controller, look: &RenderParams, fps: f64, show: bool) -> Result<ClosedLoopRun> {
     let mut plant = sc.plant;
     plant.cable_length = rig.cable_length;
     let robot = RobotSim::spawn(RobotSimConfig {
@@ -39,7 +39,8 @@ pub fn closed_loop(sc: &Scenario, rig: &Rig, controller: Controller, look: &Rend
         silent_after_ticks: None,
     })
     .map_err(|e| BridgeError::Io { path: "robot-sim".into(), source: e })?;
-    let cfg = PipelineConfig::new(rig.clone(), sc.clone(), controller, robot.addr());
+    let mut cfg = PipelineConfig::new(rig.clone(), sc.clone(), controller, robot.addr());
+    cfg.show = show;
     let max_s = cfg.max_seconds.unwrap_or(sc.start_time + sc.plan_end() + sc.residual_window + 1.0);
     let end_ns = crate::clock::monotonic_ns() + ((max_s + 2.0) * 1e9) as i64;
     let mut sources: Vec<(Axis, Box<dyn FrameSource>)> = Vec::new();
@@ -100,9 +101,10 @@ pub fn pipeline_summary(c: &ClosedLoopRun) -> String {
     let p = &c.pipeline;
     let f = |v: &[f64]| percentiles(v).map_or("n/a".to_string(), |(a, b, c, d)| format!("p50 {a:.0} p90 {b:.0} p99 {c:.0} max {d:.0}"));
     format!(
-        "{}: frames x {} ({} valid), y {} ({} valid); capture→measure µs {}; measure→DRC µs {}; capture→reference µs {}; loop jitter µs {}; overruns {}; stale ticks {}; link: {} accepted, {} lost{}",
+        "{}: frames x {} ({} valid), y {} ({} valid){}; capture→measure µs {}; measure→DRC µs {}; capture→reference µs {}; loop jitter µs {}; overruns {}; stale ticks {}; link: {} accepted, {} lost{}",
         c.run.controller.name(),
         p.frames[0], p.frames_valid[0], p.frames[1], p.frames_valid[1],
+        if p.frames_shown > 0 { format!(", {} shown", p.frames_shown) } else { String::new() },
         f(&p.capture_to_measure_us), f(&p.measure_to_drc_us), f(&p.capture_to_ref_us), f(&p.jitter_us),
         p.overruns, p.stale_ticks, p.link.accepted, p.link.lost,
         p.error.as_ref().map_or(String::new(), |e| format!("; error: {e}")),

@@ -64,7 +64,8 @@ struct LiveArgs {
     /// Stop after this many seconds (default: plan end + residual window).
     #[arg(long)]
     seconds: Option<f64>,
-    /// Open an overlay window (needs a display and an OpenCV highgui build).
+    /// Show each camera with its band, detected points and fitted line (~15 Hz) in a
+    /// window, when a display exists.
     #[arg(long)]
     show: bool,
 }
@@ -106,6 +107,9 @@ struct DemoArgs {
     /// Write the logs (CSV) and plots here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Show the virtual cameras with their detections in windows, when a display exists.
+    #[arg(long)]
+    show: bool,
 }
 
 #[derive(clap::Args)]
@@ -441,7 +445,7 @@ fn run_demo(a: DemoArgs) -> Result<()> {
         if !a.json {
             eprintln!("running {} with {} in real time ({:.1} s)…", sc.name, c.name(), sc.start_time + sc.plan_end() + sc.residual_window);
         }
-        let r = craneswing_bridge::demo::closed_loop(&sc, &rig, c, &RenderParams::default(), a.fps)?;
+        let r = craneswing_bridge::demo::closed_loop(&sc, &rig, c, &RenderParams::default(), a.fps, a.show)?;
         if let Some(e) = &r.pipeline.error {
             eprintln!("warning: {} run ended early: {e}", c.name());
         }
@@ -553,9 +557,6 @@ fn live_sources(rig: &Rig) -> Result<Vec<(Axis, Box<dyn craneswing_vision::sourc
 
 fn run_live(a: LiveArgs) -> Result<()> {
     use craneswing_bridge::pipeline::{run_pipeline, PipelineConfig};
-    if a.show {
-        eprintln!("warning: --show needs OpenCV highgui, which this build leaves out; use `record` then `offline --overlay` to look at frames");
-    }
     let rig = Rig::load(&a.rig)?;
     let sc = load_scenario(&a.scenario)?;
     let c = match a.controller.as_str() {
@@ -567,14 +568,19 @@ fn run_live(a: LiveArgs) -> Result<()> {
     cfg.stale_after_ns = a.stale_ms as i64 * 1_000_000;
     cfg.link_timeout_ns = a.link_timeout_ms as i64 * 1_000_000;
     cfg.max_seconds = a.seconds;
+    cfg.show = a.show;
+    if a.show && !craneswing_vision::show::display_available() {
+        eprintln!("warning: --show: no display (DISPLAY and WAYLAND_DISPLAY are unset); running without windows");
+    }
     let report = run_pipeline(&cfg, live_sources(&rig)?)?;
     if let Some(p) = &a.log {
         craneswing_bridge::report::write_live_log(&report, p)?;
     }
     let lat = percentiles(&report.capture_to_ref_us);
     println!(
-        "{} control steps; frames x {} / y {}; capture→reference p50 {} µs; stale ticks {}; link {} accepted, {} lost",
+        "{} control steps; frames x {} / y {}{}; capture→reference p50 {} µs; stale ticks {}; link {} accepted, {} lost",
         report.log.len(), report.frames[0], report.frames[1],
+        if a.show { format!(" ({} shown)", report.frames_shown) } else { String::new() },
         lat.map_or("n/a".into(), |l| format!("{:.0}", l.0)), report.stale_ticks, report.link.accepted, report.link.lost
     );
     if let Some(e) = report.error {

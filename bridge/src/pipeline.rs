@@ -27,7 +27,7 @@ use crate::clock::{monotonic_ns, Schedule};
 use crate::error::{BridgeError, Result};
 use crate::protocol::{ref_flags, Packet, Reference, SequenceFilter, Watchdog};
 use craneswing_control::{scenario_gains, Controller, Drc, DrcConfig, Scenario};
-use craneswing_vision::detect::{Band, Detector, Pixel};
+use craneswing_vision::detect::{Band, Detection, Detector, Pixel};
 use craneswing_vision::measure::{plane_measurement, LivePairer, Method, PlaneMeasurement};
 use craneswing_vision::offline::detector_params;
 use craneswing_vision::recording::MonoFrame;
@@ -55,12 +55,14 @@ pub struct PipelineConfig {
     pub link_timeout_ns: i64,
     /// Stop after this long (s); default plan end + residual window + start time + 1 s.
     pub max_seconds: Option<f64>,
+    /// Show each camera with its detection in a window (~15 Hz), if a display exists.
+    pub show: bool,
 }
 
 impl PipelineConfig {
     /// Defaults for a rig, scenario, controller and robot.
     pub fn new(rig: Rig, scenario: Scenario, controller: Controller, robot: SocketAddr) -> Self {
-        Self { rig, scenario, controller, robot, stale_after_ns: 100_000_000, link_timeout_ns: 100_000_000, max_seconds: None }
+        Self { rig, scenario, controller, robot, stale_after_ns: 100_000_000, link_timeout_ns: 100_000_000, max_seconds: None, show: false }
     }
 }
 
@@ -116,6 +118,8 @@ pub struct PipelineReport {
     pub dropped_samples: u64,
     /// Why the run ended early, if it did (link lost, robot silent).
     pub error: Option<String>,
+    /// Frames drawn in `--show` windows.
+    pub frames_shown: u64,
 }
 
 struct CamMsg {
@@ -132,13 +136,16 @@ struct SwingMsg {
     theta: Option<Vector2<f64>>,
 }
 
-fn measure<P: Pixel>(det: &mut Detector, cam: &CameraConfig, data: &[P], t_ns: i64) -> Option<PlaneMeasurement> {
-    let band = Band::new(data, cam.width as usize, cam.width as usize, cam.roi_top as usize, cam.roi_rows as usize)?;
-    let d = det.detect(&band).ok()?;
-    plane_measurement(&cam.model, &d, t_ns)
+fn measure<P: Pixel>(det: &mut Detector, cam: &CameraConfig, data: &[P], t_ns: i64) -> (Option<Detection>, Option<PlaneMeasurement>) {
+    let Some(band) = Band::new(data, cam.width as usize, cam.width as usize, cam.roi_top as usize, cam.roi_rows as usize) else { return (None, None) };
+    let Ok(d) = det.detect(&band) else { return (None, None) };
+    let p = plane_measurement(&cam.model, &d, t_ns);
+    (Some(d), p)
 }
 
-fn spawn_camera(axis: Axis, mut source: Box<dyn FrameSource>, cam: CameraConfig, diameter: f64, tx: crossbeam_channel::Sender<CamMsg>, stop: Arc<AtomicBool>) -> std::io::Result<std::thread::JoinHandle<()>> {
+type ShowTx = crossbeam_channel::Sender<craneswing_vision::show::ShowFrame>;
+
+fn spawn_camera(axis: Axis, mut source: Box<dyn FrameSource>, cam: CameraConfig, diameter: f64, tx: crossbeam_channel::Sender<CamMsg>, stop: Arc<AtomicBool>, show: Option<ShowTx>) -> std::io::Result<std::thread::JoinHandle<()>> {
     let name = if axis == Axis::X { "cam-x" } else { "cam-y" };
     std::thread::Builder::new().name(name.into()).spawn(move || {
         let mut det = Detector::new(detector_params(&cam, diameter));
@@ -148,11 +155,18 @@ fn spawn_camera(axis: Axis, mut source: Box<dyn FrameSource>, cam: CameraConfig,
                 Ok(Some(f)) => {
                     errors = 0;
                     let size_ok = f.frame.size() == (cam.width as usize, cam.height as usize);
-                    let plane = match (&f.frame, size_ok) {
+                    let (detection, plane) = match (&f.frame, size_ok) {
                         (MonoFrame::U8 { data, .. }, true) => measure(&mut det, &cam, data, f.t_ns),
                         (MonoFrame::U16 { data, .. }, true) => measure(&mut det, &cam, data, f.t_ns),
-                        _ => None,
+                        _ => (None, None),
                     };
+                    if let Some(s) = show.as_ref().filter(|_| f.seq % 4 == 0) {
+                        let caption = match &detection {
+                            Some(d) => format!("frame {}  slope {:+.4}  rows {:.0}%", f.seq, d.b, d.coverage * 100.0),
+                            None => format!("frame {}  no cable", f.seq),
+                        };
+                        let _ = s.try_send(craneswing_vision::show::ShowFrame { axis, frame: f.frame.clone(), roi: (cam.roi_top, cam.roi_rows), detection, caption });
+                    }
                     let msg = CamMsg { axis, t_capture_ns: f.t_ns, t_measured_ns: monotonic_ns(), plane };
                     if tx.send(msg).is_err() {
                         break;
@@ -180,9 +194,18 @@ pub fn run_pipeline(cfg: &PipelineConfig, sources: Vec<(Axis, Box<dyn FrameSourc
     let (cam_tx, cam_rx) = crossbeam_channel::bounded::<CamMsg>(16);
     let (swing_tx, swing_rx) = crossbeam_channel::bounded::<SwingMsg>(4);
     let mut joins = Vec::new();
+    let show = if cfg.show && craneswing_vision::show::display_available() {
+        Some(craneswing_vision::show::spawn_show().map_err(io)?)
+    } else {
+        if cfg.show {
+            tracing::warn!("--show: no display (DISPLAY/WAYLAND_DISPLAY unset); running without windows");
+        }
+        None
+    };
     for (axis, src) in sources {
         let cam = cfg.rig.camera(axis).cloned().ok_or_else(|| BridgeError::Config(format!("the rig has no camera {axis:?}")))?;
-        joins.push(spawn_camera(axis, src, cam, cfg.rig.cable_diameter, cam_tx.clone(), stop.clone()).map_err(io)?);
+        let show_tx = show.as_ref().map(|s| s.0.clone());
+        joins.push(spawn_camera(axis, src, cam, cfg.rig.cable_diameter, cam_tx.clone(), stop.clone(), show_tx).map_err(io)?);
     }
     drop(cam_tx);
     let only_y = cfg.rig.camera_x.is_none();
@@ -229,7 +252,15 @@ pub fn run_pipeline(cfg: &PipelineConfig, sources: Vec<(Axis, Box<dyn FrameSourc
         let _ = j.join();
     }
     let (frames, valid, cap_to_meas, samples, dropped) = pairing.join().map_err(|_| BridgeError::Config("pairing panicked".into()))?;
+    let shown = match show {
+        Some((tx, join)) => {
+            drop(tx);
+            join.join().unwrap_or(0)
+        }
+        None => 0,
+    };
     let mut report = result?;
+    report.frames_shown = shown;
     report.frames = frames;
     report.frames_valid = valid;
     report.capture_to_measure_us = cap_to_meas;

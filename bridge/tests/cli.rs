@@ -138,3 +138,24 @@ fn live_with_no_robot_reports_it() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("folder"));
 }
+
+/// `--show` opens the camera windows on a display (a virtual X server here) and draws
+/// frames in them while the loop runs.
+#[test]
+fn show_draws_camera_windows_on_a_display() {
+    let dir = scratch("show");
+    let sc = dir.join("short.toml");
+    std::fs::write(&sc, "residual_window = 0.5\n[path]\nkind = \"polyline\"\npoints = [[0, 0], [0.05, 0]]\naxis_speed = 0.1\n").unwrap();
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1024x768x24"])
+        .arg(env!("CARGO_BIN_EXE_craneswing"))
+        .args(["demo", "--controller", "drc", "--show", "--scenario"])
+        .arg(&sc)
+        .output()
+        .expect("xvfb-run (installed by scripts/setup.sh)");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    let at = text.find(" shown").unwrap_or_else(|| panic!("no `N shown` in {text}"));
+    let shown: u64 = text[..at].rsplit(' ').next().and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("bad count in {text}"));
+    assert!(shown >= 10, "only {shown} frames drawn");
+}

@@ -59,8 +59,8 @@ fn cameras(rig: &Rig, sim: &RobotSim, seconds: f64) -> Vec<(Axis, Box<dyn FrameS
 fn drc_lowers_the_swing_with_vision_in_the_loop() {
     let sc = short();
     let rig = rig();
-    let off = closed_loop(&sc, &rig, Controller::Off, &RenderParams::default(), 60.0).unwrap();
-    let drc = closed_loop(&sc, &rig, Controller::Drc, &RenderParams::default(), 60.0).unwrap();
+    let off = closed_loop(&sc, &rig, Controller::Off, &RenderParams::default(), 60.0, false).unwrap();
+    let drc = closed_loop(&sc, &rig, Controller::Drc, &RenderParams::default(), 60.0, false).unwrap();
     let (mo, md) = (&off.run.metrics, &drc.run.metrics);
     assert!(mo.rms_swing_moving_rad / md.rms_swing_moving_rad >= 1.6, "rms off {mo:?} drc {md:?}");
     assert!(mo.max_swing_rad / md.max_swing_rad >= 1.3, "max off {mo:?} drc {md:?}");

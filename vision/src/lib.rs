@@ -14,6 +14,7 @@ pub mod overlay;
 pub mod recording;
 pub mod render;
 pub mod rig;
+pub mod show;
 pub mod source;
 pub mod synth;
 
