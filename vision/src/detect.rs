@@ -446,7 +446,7 @@ fn centroid<P: Pixel>(row: &[P], x_pred: f64, half: isize, sign: f32, peak_min: 
 }
 
 /// Least squares `x = a + b (y − ym)`; `None` with fewer than 2 distinct rows.
-fn fit_line(pts: impl Iterator<Item = (f64, f64)>, ym: f64) -> Option<(f64, f64)> {
+pub(crate) fn fit_line(pts: impl Iterator<Item = (f64, f64)>, ym: f64) -> Option<(f64, f64)> {
     let (mut n, mut sy, mut sx, mut syy, mut sxy) = (0f64, 0f64, 0f64, 0f64, 0f64);
     for (x, y) in pts {
         let yy = y - ym;

@@ -22,23 +22,9 @@ pub struct PlaneMeasurement {
 
 /// Undistort the detection's points and fit `x_n = a + b y_n` in normalised coordinates.
 pub fn normalized_line(cam: &CameraModel, det: &Detection) -> Option<NormalizedLine> {
-    let (mut n, mut sy, mut sx, mut syy, mut sxy) = (0f64, 0f64, 0f64, 0f64, 0f64);
     let pts: Vec<Point2<f64>> = det.points.iter().map(|(x, y)| cam.undistort(&Point2::new(*x, *y))).collect();
     let ym = pts.iter().map(|p| p.y).sum::<f64>() / pts.len().max(1) as f64;
-    for p in &pts {
-        let yy = p.y - ym;
-        n += 1.0;
-        sy += yy;
-        sx += p.x;
-        syy += yy * yy;
-        sxy += p.x * yy;
-    }
-    let det_ = n * syy - sy * sy;
-    if n < 2.0 || det_.abs() < 1e-18 {
-        return None;
-    }
-    let b = (n * sxy - sy * sx) / det_;
-    let a = (sx - b * sy) / n;
+    let (a, b) = crate::detect::fit_line(pts.iter().map(|p| (p.x, p.y)), ym)?;
     Some(NormalizedLine { point: Point2::new(a, ym), direction: Vector2::new(b, 1.0) })
 }
 

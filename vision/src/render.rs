@@ -170,26 +170,24 @@ pub fn gaussian_blur(src: &[f32], w: usize, h: usize, sigma: f64) -> Vec<f32> {
     let k: Vec<f32> = (-radius..=radius).map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32).collect();
     let sum: f32 = k.iter().sum();
     let k: Vec<f32> = k.iter().map(|v| v / sum).collect();
-    let mut tmp = vec![0f32; w * h];
-    for r in 0..h {
-        for x in 0..w {
+    // Rows, then columns: the same 1-D pass with the strides swapped.
+    let tmp = blur_pass(src, &k, radius, w, h, 1, w);
+    blur_pass(&tmp, &k, radius, h, w, w, 1)
+}
+
+/// Convolve `lines` lines of `len` samples with kernel `k` (edge-clamped). Sample `i` of
+/// line `j` is at `j * line_stride + i * step`.
+fn blur_pass(src: &[f32], k: &[f32], radius: isize, len: usize, lines: usize, step: usize, line_stride: usize) -> Vec<f32> {
+    let mut out = vec![0f32; src.len()];
+    for j in 0..lines {
+        let base = j * line_stride;
+        for i in 0..len {
             let mut acc = 0f32;
-            for (j, kv) in k.iter().enumerate() {
-                let xx = (x as isize + j as isize - radius).clamp(0, w as isize - 1) as usize;
-                acc += kv * src[r * w + xx];
+            for (t, kv) in k.iter().enumerate() {
+                let ii = (i as isize + t as isize - radius).clamp(0, len as isize - 1) as usize;
+                acc += kv * src[base + ii * step];
             }
-            tmp[r * w + x] = acc;
-        }
-    }
-    let mut out = vec![0f32; w * h];
-    for r in 0..h {
-        for x in 0..w {
-            let mut acc = 0f32;
-            for (j, kv) in k.iter().enumerate() {
-                let rr = (r as isize + j as isize - radius).clamp(0, h as isize - 1) as usize;
-                acc += kv * tmp[rr * w + x];
-            }
-            out[r * w + x] = acc;
+            out[base + i * step] = acc;
         }
     }
     out
