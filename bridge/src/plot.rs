@@ -137,6 +137,7 @@ pub fn controller_color(c: Controller) -> RGBColor {
         Controller::Zv => RGBColor(30, 90, 200),
         Controller::Zvd => RGBColor(20, 150, 60),
         Controller::Ei => RGBColor(170, 90, 0),
+        Controller::DrcPlus => RGBColor(140, 0, 170),
     }
 }
 
@@ -171,7 +172,7 @@ pub fn scenario_plots(runs: &[Run], plan: &craneswing_control::PlannedPath, dir:
         ],
     )?;
     written.push(p);
-    if let Some(drc) = runs.iter().find(|r| r.controller == Controller::Drc) {
+    if let Some(drc) = runs.iter().find(|r| r.controller == Controller::Drc).or_else(|| runs.iter().find(|r| r.controller == Controller::DrcPlus)) {
         let p = dir.join(format!("{name}_tau_l.png"));
         let red = controller_color(Controller::Drc);
         draw_panels(

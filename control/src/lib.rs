@@ -13,6 +13,7 @@ pub mod drc;
 pub mod error;
 pub mod path;
 pub mod plant;
+pub mod plus;
 pub mod scenario;
 pub mod sensor;
 pub mod shaper;

@@ -28,6 +28,8 @@ pub struct ControllerParams {
     pub cable_length: Option<f64>,
     /// Damping ratio the shapers are tuned for.
     pub shaper_damping: f64,
+    /// The shaper `drc-plus` applies to its time law along the path.
+    pub plus_shaper: crate::shaper::ShaperKind,
 }
 
 /// Everything one simulation needs.
@@ -77,6 +79,7 @@ impl Scenario {
                 limits: DrcLimits::default(),
                 cable_length: None,
                 shaper_damping: 0.0,
+                plus_shaper: crate::shaper::ShaperKind::Zv,
             },
             barrier: None,
             start_time: 0.2,

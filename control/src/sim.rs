@@ -22,11 +22,14 @@ pub enum Controller {
     Zvd,
     /// EI-shaped plan.
     Ei,
+    /// DRC with a shaped time law along the path, end damping and a latency-compensating
+    /// swing estimator (`plus`, `estimator`).
+    DrcPlus,
 }
 
 impl Controller {
     /// All controllers, in report order.
-    pub const ALL: [Controller; 5] = [Controller::Off, Controller::Drc, Controller::Zv, Controller::Zvd, Controller::Ei];
+    pub const ALL: [Controller; 6] = [Controller::Off, Controller::Drc, Controller::DrcPlus, Controller::Zv, Controller::Zvd, Controller::Ei];
 
     /// The CLI / JSON name.
     pub fn name(self) -> &'static str {
@@ -36,6 +39,7 @@ impl Controller {
             Controller::Zv => "zv",
             Controller::Zvd => "zvd",
             Controller::Ei => "ei",
+            Controller::DrcPlus => "drc-plus",
         }
     }
 
@@ -126,6 +130,7 @@ enum Outer {
     Off,
     Drc(Drc),
     Shaped(Shaper),
+    Plus(Box<crate::plus::DrcPlus>),
 }
 
 /// Run a scenario with a controller.
@@ -145,6 +150,18 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
             let k = scenario_gains(sc)?;
             gains = Some(k);
             Outer::Drc(Drc::new(DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits }, -t0))
+        }
+        Controller::DrcPlus => {
+            let k = scenario_gains(sc)?;
+            gains = Some(k);
+            let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
+            let cfg = crate::plus::PlusConfig {
+                drc: DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits },
+                shaper: Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping),
+                t_restore: 1.0,
+                max_backoff: 0.5,
+            };
+            Outer::Plus(Box::new(crate::plus::DrcPlus::new(cfg, t0)))
         }
         c => {
             let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
@@ -169,6 +186,10 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
             Outer::Drc(d) => {
                 // The output computed now is applied during [t, t + dt).
                 let out = d.step(dt, meas.unwrap_or_else(Vector2::zeros), path);
+                (out.q_ref, out.tau, out.l)
+            }
+            Outer::Plus(d) => {
+                let out = d.step(t + dt, dt, meas.unwrap_or_else(Vector2::zeros), path);
                 (out.q_ref, out.tau, out.l)
             }
         };

@@ -1,0 +1,146 @@
+//! `drc-plus`: Delayed Reference Control taken past the paper's stated limits.
+//!
+//! 1. **A shaped time law along the path.** Plain DRC runs `l̇ = 1 − τ̇`, so the plan starts
+//!    and stops with velocity steps. Both steps excite swing; the one at the end is left
+//!    behind, because once β = 0 nothing damps it. Here `l̇ = σ(l) − τ̇`. The nominal speed
+//!    σ(l) ∈ [0, 1] rises and falls in the steps of an impulse shaper (ZV: half speed for
+//!    T/2, T the swing period) and is 0 at `L`. Shaping the *scalar* path parameter,
+//!    rather than the Cartesian reference as industrial anti-sway does, keeps every
+//!    reference a point of the path, and it cancels the start and stop transients.
+//!    τ̇ comes from eq. (13) exactly as in plain DRC, and the same linearisation holds.
+//!    τ is reported as `t − t₀ − l`, the delay against the unshaped plan.
+//! 2. **Damping after the path ends.** Once `l` reaches `L`, the reference may move back and
+//!    forth *inside the last stretch of the path*: `l = L − e`, `0 ≤ e ≤ max_backoff`. The
+//!    back-off follows eq. (13) with the last segment's β, `ė = τ̇_law − e / t_restore`. The
+//!    restoring term brings `l` back to `L` once the swing is damped.
+//! 3. **Latency compensation** ([`crate::estimator`]): the caller feeds a Kalman estimate
+//!    of the *current* swing instead of a camera sample 17–50 ms old.
+
+use crate::drc::{DrcConfig, DrcOutput};
+use crate::path::PlannedPath;
+use crate::shaper::Shaper;
+use nalgebra::{Matrix2, Vector2};
+
+/// Settings of the extensions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlusConfig {
+    /// The DRC law (gains, λ, limits).
+    pub drc: DrcConfig,
+    /// The shaper whose steps form σ(l), designed for the believed h.
+    pub shaper: Shaper,
+    /// Time constant (s) of the return to `L` after the plan ends.
+    pub t_restore: f64,
+    /// How far back (s of path parameter) end damping may take `l` from `L`.
+    pub max_backoff: f64,
+}
+
+/// A speed ramp: stretches of path parameter (s) with their nominal speed.
+type Ramp = Vec<(f64, f64)>;
+
+/// The `drc-plus` controller.
+#[derive(Debug, Clone)]
+pub struct DrcPlus {
+    cfg: PlusConfig,
+    t0: f64,
+    l: f64,
+    ended: bool,
+    backoff: f64,
+    tau_dot: f64,
+    /// τ when `l` first reached `L` (the plan's total delay).
+    tau_end: Option<f64>,
+    up: Ramp,
+    down: Ramp,
+}
+
+impl DrcPlus {
+    /// Motion starts at `t0` (s).
+    pub fn new(cfg: PlusConfig, t0: f64) -> Self {
+        // The shaper's step response is piecewise constant: speed c_k = Σ_{i≤k} A_i from
+        // t_k to t_{k+1}, covering c_k (t_{k+1} − t_k) of path parameter. The stop mirrors it.
+        let (t, a) = (&cfg.shaper.times, &cfg.shaper.amplitudes);
+        let mut up = Vec::new();
+        let mut down = Vec::new();
+        let mut c = 0.0;
+        for k in 0..t.len().saturating_sub(1) {
+            c += a[k];
+            let dt = t[k + 1] - t[k];
+            up.push((c * dt, c));
+            down.push(((1.0 - c) * dt, 1.0 - c));
+        }
+        Self { cfg, t0, l: -t0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
+    }
+
+    /// Replace the gains (the cable length changed).
+    pub fn set_gains(&mut self, gains: Matrix2<f64>) {
+        self.cfg.drc.gains = gains;
+    }
+
+    /// Nominal speed σ(l) of the shaped time law.
+    pub fn sigma(&self, l: f64, l_end: f64) -> f64 {
+        if l < 0.0 {
+            return 1.0;
+        }
+        if l >= l_end {
+            return 0.0;
+        }
+        let mut sigma: f64 = 1.0;
+        let mut at = 0.0;
+        for (len, speed) in &self.up {
+            if l < at + len {
+                sigma = sigma.min(*speed);
+                break;
+            }
+            at += len;
+        }
+        let mut at = l_end - self.down.iter().map(|d| d.0).sum::<f64>();
+        for (len, speed) in &self.down {
+            if l >= at && l < at + len {
+                sigma = sigma.min(*speed);
+            }
+            at += len;
+        }
+        sigma
+    }
+
+    /// One control step ending at time `t`, with the swing (estimate) `theta`.
+    pub fn step(&mut self, t: f64, dt: f64, theta: Vector2<f64>, path: &PlannedPath) -> DrcOutput {
+        let l_end = path.end();
+        let lim = self.cfg.drc.limits;
+        let law = |beta: Vector2<f64>| -(beta.transpose() * self.cfg.drc.gains * theta)[0] / (beta.norm_squared() + self.cfg.drc.lambda);
+        let (beta, limited);
+        if !self.ended {
+            beta = path.beta(self.l);
+            let sigma = self.sigma(self.l, l_end);
+            let want = sigma - law(beta);
+            // Never ahead of the shaped plan's own speed; back up at most at plan speed.
+            let mut ldot = want.clamp(lim.ldot_min, lim.ldot_max * sigma);
+            if let Some(a) = lim.tau_ddot_max {
+                let prev = sigma - self.tau_dot;
+                ldot = ldot.clamp(prev - a * dt, prev + a * dt);
+            }
+            limited = ldot != want;
+            self.tau_dot = sigma - ldot;
+            self.l += ldot * dt;
+            if self.l >= l_end {
+                self.l = l_end;
+                self.ended = true;
+            }
+        } else {
+            beta = path.beta(l_end - 1e-9);
+            let want = law(beta) - self.backoff / self.cfg.t_restore;
+            let e_dot = want.clamp(-1.0, 1.0);
+            let e = (self.backoff + e_dot * dt).clamp(0.0, self.cfg.max_backoff);
+            limited = e_dot != want || e != self.backoff + e_dot * dt;
+            self.tau_dot = (e - self.backoff) / dt;
+            self.backoff = e;
+            self.l = l_end - e;
+        }
+        // After the end τ is the delay the plan finished with, plus the back-off.
+        let tau = match self.tau_end {
+            Some(te) => te + self.backoff,
+            None if self.ended => *self.tau_end.insert((t - self.t0) - l_end),
+            None => (t - self.t0) - self.l,
+        };
+        DrcOutput { q_ref: path.position(self.l), tau, tau_dot: self.tau_dot, l: self.l, beta, limited }
+    }
+}
