@@ -49,7 +49,7 @@ struct LiveArgs {
     /// Built-in scenario or scenario TOML: the planned path and controller settings.
     #[arg(long)]
     scenario: String,
-    /// off (stream the plan) or drc.
+    /// off (stream the plan), drc or drc-plus.
     #[arg(long, default_value = "drc")]
     controller: String,
     /// Control log, one row per 1 ms step: t, θ, τ, l, reference and actual position.
@@ -88,7 +88,7 @@ struct DemoArgs {
     /// Built-in scenario or scenario TOML.
     #[arg(long, default_value = "test2")]
     scenario: String,
-    /// Controllers: off, drc (comma-separated).
+    /// Controllers: off, drc, drc-plus (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "off,drc")]
     controller: Vec<String>,
     /// Put the default obstacle on the path.
@@ -244,7 +244,7 @@ struct SimulateArgs {
     /// Built-in scenario (`test1`, `test2`) or a scenario TOML file.
     #[arg(long, default_value = "test1")]
     scenario: String,
-    /// Controllers to run: off, drc, zv, zvd, ei, or all (comma-separated list allowed).
+    /// Controllers to run: off, drc, drc-plus, zv, zvd, ei, or all (comma-separated list allowed).
     #[arg(long, value_delimiter = ',', default_value = "all")]
     controller: Vec<String>,
     /// Put the default obstacle on the path (test1: a compliant barrier at 75 % of the
@@ -301,7 +301,7 @@ fn parse_controllers(names: &[String]) -> Result<Vec<Controller>> {
         } else {
             match Controller::from_name(n) {
                 Some(c) => out.push(c),
-                None => bail!("unknown controller `{n}`; use off, drc, zv, zvd, ei or all"),
+                None => bail!("unknown controller `{n}`; use off, drc, drc-plus, zv, zvd, ei or all"),
             }
         }
     }
@@ -562,7 +562,8 @@ fn run_live(a: LiveArgs) -> Result<()> {
     let c = match a.controller.as_str() {
         "off" => Controller::Off,
         "drc" => Controller::Drc,
-        o => bail!("live runs `off` or `drc`, not `{o}`"),
+        "drc-plus" => Controller::DrcPlus,
+        o => bail!("live runs `off`, `drc` or `drc-plus`, not `{o}`"),
     };
     let mut cfg = PipelineConfig::new(rig.clone(), sc, c, a.robot);
     cfg.stale_after_ns = a.stale_ms as i64 * 1_000_000;

@@ -280,9 +280,14 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
     let l_end = path.end();
     let mut drc = match cfg.controller {
         Controller::Drc => Some(Drc::new(DrcConfig { gains: scenario_gains(sc)?, lambda: sc.controller.lambda, limits: sc.controller.limits }, -sc.start_time)),
-        Controller::Off => None,
-        other => return Err(BridgeError::Config(format!("controller {} cannot run live; use off or drc", other.name()))),
+        Controller::Off | Controller::DrcPlus => None,
+        other => return Err(BridgeError::Config(format!("controller {} cannot run live; use off, drc or drc-plus", other.name()))),
     };
+    let mut plus = match cfg.controller {
+        Controller::DrcPlus => Some(craneswing_control::drc_plus_for(sc, 0.0)?),
+        _ => None,
+    };
+    let mut last_capture_ns = i64::MIN;
     let mut plan_l = -sc.start_time; // for `off`
     let max_s = cfg.max_seconds.unwrap_or(sc.start_time + l_end + sc.residual_window + 1.0);
     let start = monotonic_ns();
@@ -331,7 +336,26 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
         let link_down = watchdog.expired(now, start);
         let swing = newest.filter(|m| now - m.t_capture_ns <= cfg.stale_after_ns).and_then(|m| m.theta.map(|t| (t, m)));
         let mut flags = 0u32;
-        let (q_ref, tau, l) = if link_down {
+        let t_loop = (now - start) as f64 / 1e9;
+        let (q_ref, tau, l) = if let Some((p, est)) = plus.as_mut() {
+            // drc-plus: the estimator takes each sample at its capture time.
+            if let Some((theta, m)) = swing.filter(|s| s.1.t_capture_ns > last_capture_ns) {
+                last_capture_ns = m.t_capture_ns;
+                est.update((m.t_capture_ns - start) as f64 / 1e9, theta);
+            }
+            let o = if link_down || swing.is_none() {
+                flags |= ref_flags::HOLD;
+                if !link_down {
+                    flags |= ref_flags::STALE_SWING;
+                    report.stale_ticks += 1;
+                }
+                p.hold(t_loop + dt, path)
+            } else {
+                p.step(t_loop + dt, dt, est.theta(), path)
+            };
+            est.predict(dt, o.q_ref);
+            (o.q_ref, o.tau, o.l)
+        } else if link_down {
             flags |= ref_flags::HOLD;
             match &mut drc {
                 Some(d) => {

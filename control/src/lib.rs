@@ -11,6 +11,7 @@
 
 pub mod drc;
 pub mod error;
+pub mod estimator;
 pub mod path;
 pub mod plant;
 pub mod plus;
@@ -26,4 +27,4 @@ pub use plant::{Barrier, Plant, PlantModel, PlantParams, PlantState};
 pub use scenario::{ControllerParams, Scenario};
 pub use sensor::{SensorParams, SwingSample, SwingSensor};
 pub use shaper::{Shaper, ShaperKind};
-pub use sim::{metrics_of, scenario_gains, simulate, Controller, Metrics, Run, Sample};
+pub use sim::{drc_plus_for, metrics_of, scenario_gains, simulate, Controller, Metrics, Run, Sample};

@@ -75,6 +75,15 @@ impl DrcPlus {
         self.cfg.drc.gains = gains;
     }
 
+    /// One period with no usable swing data (stale sensor, silent link): `l` is frozen, so
+    /// the reference holds its point on the path.
+    pub fn hold(&mut self, t: f64, path: &PlannedPath) -> DrcOutput {
+        let l_end = path.end();
+        self.tau_dot = if self.ended { 0.0 } else { self.sigma(self.l, l_end) };
+        let tau = self.tau_end.map_or((t - self.t0) - self.l, |te| te + self.backoff);
+        DrcOutput { q_ref: path.position(self.l), tau, tau_dot: self.tau_dot, l: self.l, beta: path.beta(self.l), limited: true }
+    }
+
     /// Nominal speed σ(l) of the shaped time law.
     pub fn sigma(&self, l: f64, l_end: f64) -> f64 {
         if l < 0.0 {

@@ -317,6 +317,7 @@ struct ControllerFile {
     tau_ddot_max: Option<f64>,
     cable_length: Option<f64>,
     shaper_damping: Option<f64>,
+    plus_shaper: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -456,6 +457,14 @@ impl ScenarioFile {
         sc.controller.limits.tau_ddot_max = c.tau_ddot_max;
         sc.controller.cable_length = c.cable_length;
         set(&mut sc.controller.shaper_damping, c.shaper_damping);
+        if let Some(k) = &c.plus_shaper {
+            sc.controller.plus_shaper = match k.as_str() {
+                "zv" => crate::shaper::ShaperKind::Zv,
+                "zvd" => crate::shaper::ShaperKind::Zvd,
+                "ei" => crate::shaper::ShaperKind::Ei,
+                o => return Err(invalid("controller.plus_shaper", format!("`{o}`: use zv, zvd or ei"))),
+            };
+        }
         if let Some(o) = &self.obstacle {
             match (o.point, o.normal) {
                 (Some(pt), Some(n)) => {

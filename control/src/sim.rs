@@ -126,11 +126,37 @@ pub fn scenario_gains(sc: &Scenario) -> Result<Matrix2<f64>> {
     Ok(DrcConfig::from_damping(sc.controller.xi, h, sc.plant.g, sc.controller.lambda).gains)
 }
 
+/// The `drc-plus` controller and its swing estimator for a scenario, the estimator's
+/// clock starting at `t_start` (s).
+pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<(crate::plus::DrcPlus, crate::estimator::SwingEstimator)> {
+    let k = scenario_gains(sc)?;
+    let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
+    let cfg = crate::plus::PlusConfig {
+        drc: DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits },
+        shaper: Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping),
+        t_restore: 1.0,
+        max_backoff: 0.5,
+    };
+    let est = crate::estimator::SwingEstimator::new(
+        crate::estimator::EstimatorParams {
+            cable_length: sc.model_cable_length(),
+            g: sc.plant.g,
+            omega: sc.plant.omega,
+            meas_std: (sc.sensor.quantum.powi(2) / 12.0 + sc.sensor.noise_std.powi(2)).sqrt().max(1e-4),
+            accel_std: 0.05,
+            history_s: 0.5,
+        },
+        t_start,
+        sc.path.start(),
+    );
+    Ok((crate::plus::DrcPlus::new(cfg, sc.start_time), est))
+}
+
 enum Outer {
     Off,
     Drc(Drc),
     Shaped(Shaper),
-    Plus(Box<crate::plus::DrcPlus>),
+    Plus(Box<crate::plus::DrcPlus>, Box<crate::estimator::SwingEstimator>),
 }
 
 /// Run a scenario with a controller.
@@ -152,16 +178,9 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
             Outer::Drc(Drc::new(DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits }, -t0))
         }
         Controller::DrcPlus => {
-            let k = scenario_gains(sc)?;
-            gains = Some(k);
-            let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
-            let cfg = crate::plus::PlusConfig {
-                drc: DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits },
-                shaper: Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping),
-                t_restore: 1.0,
-                max_backoff: 0.5,
-            };
-            Outer::Plus(Box::new(crate::plus::DrcPlus::new(cfg, t0)))
+            let (plus, est) = drc_plus_for(sc, 0.0)?;
+            gains = Some(scenario_gains(sc)?);
+            Outer::Plus(Box::new(plus), Box::new(est))
         }
         c => {
             let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
@@ -179,7 +198,8 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
     for k in 0..=n_max {
         let t = k as f64 * dt;
         let theta_true = plant.theta();
-        let meas = sensor.update(t, theta_true).map(|s| s.theta);
+        let sample = sensor.update(t, theta_true);
+        let meas = sample.map(|s| s.theta);
         let (q_ref, tau, l) = match &mut outer {
             Outer::Off => (path.position(t - t0), 0.0, t - t0),
             Outer::Shaped(s) => (s.shape(t - t0, |tt| path.position(tt)), 0.0, t - t0),
@@ -188,8 +208,12 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
                 let out = d.step(dt, meas.unwrap_or_else(Vector2::zeros), path);
                 (out.q_ref, out.tau, out.l)
             }
-            Outer::Plus(d) => {
-                let out = d.step(t + dt, dt, meas.unwrap_or_else(Vector2::zeros), path);
+            Outer::Plus(d, est) => {
+                if let Some(s) = sample {
+                    est.update(s.t, s.theta);
+                }
+                let out = d.step(t + dt, dt, est.theta(), path);
+                est.predict(dt, out.q_ref);
                 (out.q_ref, out.tau, out.l)
             }
         };
