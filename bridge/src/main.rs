@@ -257,6 +257,10 @@ struct SimulateArgs {
     /// Write CSV time series, metrics.jsonl and PNG plots into this folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// The robustness study instead: every controller on test1 and test2 under cable-length
+    /// error, sensor latency, noise and mass ratio; CSV, Markdown and plots in --out.
+    #[arg(long)]
+    sweep: bool,
 }
 
 fn main() {
@@ -310,6 +314,18 @@ fn parse_controllers(names: &[String]) -> Result<Vec<Controller>> {
 }
 
 fn run_simulate(a: SimulateArgs) -> Result<()> {
+    if a.sweep {
+        let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out/sweep"));
+        let pb = progress_bar(0, "sweep");
+        let rows = craneswing_control::sweep::sweep(&[Scenario::test1(), Scenario::test2()], &mut |d, t| {
+            pb.set_length(t as u64);
+            pb.set_position(d as u64);
+        })?;
+        pb.finish_and_clear();
+        let files = report::write_sweep(&rows, &dir)?;
+        println!("{} runs; wrote {} files (sweep.csv, sweep.md, plots) to {}", rows.len(), files.len(), dir.display());
+        return Ok(());
+    }
     let mut sc = load_scenario(&a.scenario)?;
     if a.obstacle && sc.barrier.is_none() {
         sc.add_obstacle(1, 0.75).context("--obstacle")?;
@@ -354,7 +370,7 @@ fn run_simulate(a: SimulateArgs) -> Result<()> {
 
 fn progress_bar(total: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(total);
-    pb.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({eta})").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "));
+    pb.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "));
     pb.set_message(what.to_string());
     pb
 }

@@ -111,8 +111,9 @@ pub fn draw_panels(path: &Path, panels: &[Panel]) -> Result<()> {
             .map_err(|e| perr(e.to_string()))?;
         for s in &panel.series {
             let color = s.color;
+            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
             chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2)))
+                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                 .map_err(|e| perr(e.to_string()))?
                 .label(&s.label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));

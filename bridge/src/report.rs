@@ -116,3 +116,80 @@ pub fn write_live_log(report: &crate::pipeline::PipelineReport, path: &Path) -> 
     }
     w.flush().map_err(|source| BridgeError::Io { path: path.to_path_buf(), source })
 }
+
+/// Write the robustness study: `sweep.csv`, `sweep.md`, and one PNG per scenario and
+/// parameter with each metric against the parameter. Returns the files written.
+pub fn write_sweep(rows: &[craneswing_control::sweep::SweepRow], dir: &Path) -> Result<Vec<std::path::PathBuf>> {
+    use craneswing_control::sweep::Parameter;
+    use craneswing_control::Controller;
+    let io = |p: &Path, source| BridgeError::Io { path: p.to_path_buf(), source };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let mut files = Vec::new();
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.6e}"));
+    let mut csv = String::from("scenario,parameter,value,controller,max_swing_rad,rms_swing_moving_rad,residual_peak_rad,completion_s,path_dev_m,tau_final_s\n");
+    for r in rows {
+        let m = &r.metrics;
+        csv.push_str(&format!(
+            "{},{},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e}\n",
+            r.scenario, r.parameter.name(), r.value, r.controller.name(), m.max_swing_rad, m.rms_swing_moving_rad, opt(m.residual_peak_rad), opt(m.completion_s), m.path_dev_m, m.tau_final_s
+        ));
+    }
+    let p = dir.join("sweep.csv");
+    std::fs::write(&p, csv).map_err(|e| io(&p, e))?;
+    files.push(p);
+    let deg = 180.0 / std::f64::consts::PI;
+    let mut md = String::from("# Robustness study (`craneswing simulate --sweep`)\n\nEach parameter varied alone around the default simulation. Degrees, mm, seconds.\n");
+    let scenarios: Vec<String> = rows.iter().map(|r| r.scenario.clone()).fold(Vec::new(), |mut v, s| {
+        if !v.contains(&s) {
+            v.push(s);
+        }
+        v
+    });
+    for sc in &scenarios {
+        for (param, values) in Parameter::grid() {
+            md.push_str(&format!("\n## {sc}: {}\n\n| value | controller | max swing | RMS moving | residual | completion | path dev |\n|---|---|---|---|---|---|---|\n", param.name()));
+            for v in &values {
+                for r in rows.iter().filter(|r| &r.scenario == sc && r.parameter == param && r.value == *v) {
+                    let m = &r.metrics;
+                    md.push_str(&format!(
+                        "| {v} | {} | {:.3} | {:.3} | {} | {} | {:.3} |\n",
+                        r.controller.name(),
+                        m.max_swing_rad * deg,
+                        m.rms_swing_moving_rad * deg,
+                        m.residual_peak_rad.map_or("never".into(), |x| format!("{:.3}", x * deg)),
+                        m.completion_s.map_or("never".into(), |x| format!("{x:.2}")),
+                        m.path_dev_m * 1e3
+                    ));
+                }
+            }
+            // One figure per scenario and parameter: four metrics against the parameter.
+            let metric = |f: &dyn Fn(&craneswing_control::Metrics) -> f64| -> Vec<crate::plot::Series> {
+                Controller::ALL
+                    .iter()
+                    .map(|c| crate::plot::Series {
+                        label: c.name().into(),
+                        points: rows.iter().filter(|r| &r.scenario == sc && r.parameter == param && r.controller == *c).map(|r| (r.value, f(&r.metrics))).collect(),
+                        color: crate::plot::controller_color(*c),
+                    })
+                    .collect()
+            };
+            let x = param.name().to_string();
+            let panel = |title: &str, y: &str, s| crate::plot::Panel { title: format!("{sc}: {title}"), x_label: x.clone(), y_label: y.into(), series: s, equal_axes: false };
+            let png = dir.join(format!("sweep_{sc}_{}.png", param.name()));
+            crate::plot::draw_panels(
+                &png,
+                &[
+                    panel("max swing", "deg", metric(&|m| m.max_swing_rad * deg)),
+                    panel("residual swing (4 s after the end)", "deg", metric(&|m| m.residual_peak_rad.unwrap_or(f64::NAN) * deg)),
+                    panel("path deviation", "mm", metric(&|m| m.path_dev_m * 1e3)),
+                    panel("completion", "s", metric(&|m| m.completion_s.unwrap_or(f64::NAN))),
+                ],
+            )?;
+            files.push(png);
+        }
+    }
+    let p = dir.join("sweep.md");
+    std::fs::write(&p, md).map_err(|e| io(&p, e))?;
+    files.push(p);
+    Ok(files)
+}

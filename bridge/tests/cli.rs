@@ -162,3 +162,25 @@ fn show_draws_camera_windows_on_a_display() {
     let shown: u64 = text[..at].rsplit(' ').next().and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("bad count in {text}"));
     assert!(shown >= 10, "only {shown} frames drawn");
 }
+
+/// The robustness study writes one CSV row per run, the Markdown tables and a plot per
+/// scenario and parameter; drc-plus keeps its path deviation at or below `off`'s throughout.
+#[test]
+fn sweep_writes_the_study() {
+    let dir = scratch("sweep");
+    let out = craneswing().args(["simulate", "--sweep", "--out"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2 * 14 * 6);
+    for sc in ["test1", "test2"] {
+        for p in ["cable_length_error", "latency_frames", "noise_rad", "mass_ratio"] {
+            assert!(dir.join(format!("sweep_{sc}_{p}.png")).exists());
+            let of = |c: &str| rows.iter().filter(|r| r[0] == sc && r[1] == p && r[3] == c).map(|r| r[8].parse::<f64>().unwrap()).collect::<Vec<_>>();
+            for (plus, off) in of("drc-plus").iter().zip(of("off")) {
+                assert!(*plus <= off + 2e-5, "{sc} {p}: drc-plus path dev {plus} > off {off}");
+            }
+        }
+    }
+    assert!(std::fs::read_to_string(dir.join("sweep.md")).unwrap().contains("## test2: mass_ratio"));
+}

@@ -18,6 +18,7 @@ pub mod plus;
 pub mod scenario;
 pub mod sensor;
 pub mod shaper;
+pub mod sweep;
 pub mod sim;
 
 pub use drc::{damping_gain, lqr_gains, Drc, DrcConfig, DrcLimits, DrcOutput, LqrWeights};

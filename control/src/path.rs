@@ -56,7 +56,7 @@ impl PlannedPath {
     pub fn distance_to(&self, point: Vector2<f64>) -> f64 {
         match self {
             PlannedPath::Polyline(p) => polyline_distance(&p.points, point),
-            PlannedPath::FigureEight(f) => polyline_distance(&f.dense, point),
+            PlannedPath::FigureEight(f) => f.distance(point),
         }
     }
 
@@ -226,6 +226,31 @@ impl FigureEight {
             .unwrap_or_else(|_| unreachable!("test2 path is valid"))
     }
 
+    /// Distance to the dense polyline: a coarse pass over every 32nd vertex picks the two
+    /// nearest stretches (two, because the curve crosses itself), then the exact distance
+    /// to the 64 segments either side of each. Checked against brute force in the tests.
+    fn distance(&self, p: Vector2<f64>) -> f64 {
+        const STEP: usize = 32;
+        let n = self.dense.len();
+        let (mut best, mut second) = ((f64::INFINITY, 0usize), (f64::INFINITY, 0usize));
+        for i in (0..n).step_by(STEP) {
+            let d = (self.dense[i] - p).norm_squared();
+            if d < best.0 {
+                second = best;
+                best = (d, i);
+            } else if d < second.0 {
+                second = (d, i);
+            }
+        }
+        let mut out = f64::INFINITY;
+        for (_, c) in [best, second] {
+            let lo = c.saturating_sub(2 * STEP);
+            let hi = (c + 2 * STEP + 1).min(n);
+            out = out.min(polyline_distance(&self.dense[lo..hi], p));
+        }
+        out
+    }
+
     fn w(&self) -> f64 {
         2.0 * std::f64::consts::PI / self.period
     }
@@ -316,6 +341,21 @@ mod tests {
         }
         let p = PlannedPath::Polyline(Polyline::test1());
         assert!((p.distance_to(Vector2::new(0.03, 0.01)) - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fast_figure_eight_distance_equals_brute_force() {
+        let f = FigureEight::test2();
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let p = Vector2::new(-0.2 + 0.22 * rnd(), -0.07 + 0.14 * rnd());
+            let brute = polyline_distance(&f.dense, p);
+            assert!((f.distance(p) - brute).abs() < 1e-12, "{p:?}: {} vs {brute}", f.distance(p));
+        }
     }
 
     #[test]
