@@ -37,6 +37,7 @@ pub fn closed_loop(sc: &Scenario, rig: &Rig, controller: Controller, look: &Rend
         watchdog_ns: 50_000_000,
         record: true,
         silent_after_ticks: None,
+        hoist: sc.hoist.clone(),
     })
     .map_err(|e| BridgeError::Io { path: "robot-sim".into(), source: e })?;
     let mut cfg = PipelineConfig::new(rig.clone(), sc.clone(), controller, robot.addr());

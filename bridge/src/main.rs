@@ -513,6 +513,7 @@ fn run_robot_sim(a: RobotSimArgs) -> Result<()> {
         watchdog_ns: a.watchdog_ms as i64 * 1_000_000,
         record: false,
         silent_after_ticks: None,
+        hoist: sc.hoist.clone(),
     })
     .with_context(|| format!("binding {}", a.listen))?;
     eprintln!("robot-sim listening on {} (protocol v{}, watchdog {} ms)", sim.addr(), craneswing_bridge::protocol::VERSION, a.watchdog_ms);

@@ -288,6 +288,8 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
         _ => None,
     };
     let mut last_capture_ns = i64::MIN;
+    let follows_h = sc.controller.gains.is_none() && sc.controller.lqr.is_none();
+    let mut h_reported = sc.model_cable_length();
     let mut plan_l = -sc.start_time; // for `off`
     let max_s = cfg.max_seconds.unwrap_or(sc.start_time + l_end + sc.residual_window + 1.0);
     let start = monotonic_ns();
@@ -324,6 +326,18 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
                     Ok(Packet::State(s)) if filter.accept(s.session, s.seq, now).is_ok() => {
                         watchdog.feed(now);
                         q_actual = Vector2::new(s.x, s.y);
+                        // Hoisting: gains (eq. 17) and the estimator follow the reported length.
+                        if follows_h && s.cable_length > 0.05 && (s.cable_length - h_reported).abs() > 1e-4 {
+                            h_reported = s.cable_length;
+                            let k = nalgebra::Matrix2::identity() * craneswing_control::damping_gain(sc.controller.xi, h_reported, sc.plant.g);
+                            if let Some(d) = drc.as_mut() {
+                                d.set_gains(k);
+                            }
+                            if let Some((p, est)) = plus.as_mut() {
+                                p.set_gains(k);
+                                est.set_cable_length(h_reported);
+                            }
+                        }
                     }
                     Ok(_) => {}
                     Err(_) => filter.stats.malformed += 1,

@@ -36,6 +36,8 @@ pub struct RobotSimConfig {
     pub record: bool,
     /// Fault injection: stop answering after this many ticks (the plant keeps running).
     pub silent_after_ticks: Option<u64>,
+    /// Hoisting profile (time from the simulator's start); reported in every state packet.
+    pub hoist: Option<craneswing_control::Hoist>,
 }
 
 /// The plant state, as published each tick.
@@ -53,6 +55,8 @@ pub struct PlantSnapshot {
     pub contact: bool,
     /// Reference in force (m).
     pub q_ref: Vector2<f64>,
+    /// Current cable length (m).
+    pub cable_length: f64,
 }
 
 /// What the simulator saw.
@@ -88,7 +92,8 @@ impl RobotSim {
         let addr = socket.local_addr()?;
         let mut plant = Plant::new(cfg.plant, cfg.start, Vector2::zeros(), Vector2::zeros());
         plant.barrier = cfg.barrier;
-        let snap = PlantSnapshot { t_ns: monotonic_ns(), q: cfg.start, theta: Vector2::zeros(), load: plant.load_position(), contact: false, q_ref: cfg.start };
+        plant.hoist = cfg.hoist.clone();
+        let snap = PlantSnapshot { t_ns: monotonic_ns(), q: cfg.start, theta: Vector2::zeros(), load: plant.load_position(), contact: false, q_ref: cfg.start, cable_length: plant.params.cable_length };
         let snapshot = Arc::new(Mutex::new(snap));
         let stop = Arc::new(AtomicBool::new(false));
         let (snapshot_in, stop_in) = (snapshot.clone(), stop.clone());
@@ -175,6 +180,7 @@ fn run(socket: UdpSocket, mut plant: Plant, cfg: RobotSimConfig, snapshot: Arc<M
             load: plant.load_position(),
             contact: plant.in_contact(),
             q_ref,
+            cable_length: plant.params.cable_length,
         };
         if let Ok(mut s) = snapshot.lock() {
             *s = snap;

@@ -51,7 +51,9 @@ impl FrameSource for VirtualCamera {
         let snap = self.snapshot.lock().map(|s| *s).unwrap_or_else(|p| *p.into_inner());
         self.next_ns += self.period_ns;
         let view = CableView { attachment: Point3::new(snap.q.x, snap.q.y, 0.0), theta: snap.theta, visible: true };
-        let f = render(&self.cam, self.cable_length, self.cable_diameter, &view, &self.look, self.seed.wrapping_add(self.seq));
+        // The robot's current cable length (hoisting), else the rig's.
+        let length = if snap.cable_length > 0.0 { snap.cable_length } else { self.cable_length };
+        let f = render(&self.cam, length, self.cable_diameter, &view, &self.look, self.seed.wrapping_add(self.seq));
         let seq = self.seq;
         self.seq += 1;
         Ok(Some(TimedFrame { t_ns, seq, frame: MonoFrame::U8 { width: f.width, height: f.height, data: f.to_u8() } }))

@@ -37,6 +37,7 @@ fn robot(sc: &Scenario, silent_after_ticks: Option<u64>) -> RobotSim {
         watchdog_ns: 50_000_000,
         record: true,
         silent_after_ticks,
+        hoist: None,
     })
     .unwrap()
 }

@@ -24,7 +24,7 @@ pub mod sim;
 pub use drc::{damping_gain, lqr_gains, Drc, DrcConfig, DrcLimits, DrcOutput, LqrWeights};
 pub use error::{ControlError, Result};
 pub use path::{FigureEight, PlannedPath, Polyline};
-pub use plant::{Barrier, Plant, PlantModel, PlantParams, PlantState};
+pub use plant::{Barrier, Hoist, Plant, PlantModel, PlantParams, PlantState};
 pub use scenario::{ControllerParams, Scenario};
 pub use sensor::{SensorParams, SwingSample, SwingSensor};
 pub use shaper::{Shaper, ShaperKind};

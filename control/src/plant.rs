@@ -128,15 +128,43 @@ pub fn angle_rates_from_cable(d: Vector3<f64>, d_dot: Vector3<f64>) -> Vector2<f
     Vector2::new((-d_dot.x * d.z + d.x * d_dot.z) / rx, (-d_dot.y * d.z + d.y * d_dot.z) / ry)
 }
 
+/// A hoisting profile: the cable length (m) at times (s), linear in between, constant
+/// outside.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Hoist {
+    /// `(t, h)` knots in time order.
+    pub knots: Vec<(f64, f64)>,
+}
+
+impl Hoist {
+    /// Cable length and its rate at `t`.
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        let k = &self.knots;
+        match k.iter().position(|(tk, _)| *tk > t) {
+            None => (k.last().map_or(0.0, |x| x.1), 0.0),
+            Some(0) => (k[0].1, 0.0),
+            Some(i) => {
+                let ((t0, h0), (t1, h1)) = (k[i - 1], k[i]);
+                let rate = (h1 - h0) / (t1 - t0);
+                (h0 + rate * (t - t0), rate)
+            }
+        }
+    }
+}
+
 /// The simulated crane.
 #[derive(Debug, Clone)]
 pub struct Plant {
-    /// Parameters.
+    /// Parameters (`cable_length` is the current length when hoisting).
     pub params: PlantParams,
     /// State.
     pub state: PlantState,
     /// Optional obstacle.
     pub barrier: Option<Barrier>,
+    /// Optional hoisting profile; with it the cable length follows h(t).
+    pub hoist: Option<Hoist>,
+    /// Simulated time (s), for the hoisting profile.
+    pub t: f64,
 }
 
 type Deriv = (Vector2<f64>, Vector2<f64>, Vector3<f64>, Vector3<f64>);
@@ -149,6 +177,8 @@ impl Plant {
             params,
             state: PlantState { q: q0, q_dot: Vector2::zeros(), d, d_dot, theta_lin: theta0, theta_dot_lin: theta_dot0 },
             barrier: None,
+            hoist: None,
+            t: 0.0,
         }
     }
 
@@ -200,9 +230,35 @@ impl Plant {
     /// 1 kHz reference stream is), by classical RK4, then re-project the cable onto
     /// `|d| = h`, `d·ḋ = 0` to remove integration drift.
     pub fn step(&mut self, dt: f64, r: Vector2<f64>) {
+        // Hoisting: ḣ is constant over a step (piecewise-linear profile, ḧ = 0 in between).
+        let h_dot = match &self.hoist {
+            Some(hp) => {
+                let (_, rate) = hp.at(self.t + 0.5 * dt);
+                rate
+            }
+            None => 0.0,
+        };
         match self.params.model {
-            PlantModel::Spherical => self.step_spherical(dt, r),
-            PlantModel::Linear => self.step_linear(dt, r),
+            PlantModel::Spherical => self.step_spherical(dt, r, h_dot),
+            PlantModel::Linear => self.step_linear(dt, r, h_dot),
+        }
+        self.t += dt;
+        if let Some(hp) = &self.hoist {
+            self.params.cable_length = hp.at(self.t).0;
+            if self.params.model == PlantModel::Spherical {
+                self.project(h_dot);
+            }
+        }
+    }
+
+    /// Put the cable back on `|d| = h`, `d̂·ḋ = ḣ` (integration drift).
+    fn project(&mut self, h_dot: f64) {
+        let h = self.params.cable_length;
+        let n = self.state.d.norm();
+        if n > 0.0 {
+            self.state.d *= h / n;
+            let u = self.state.d / h;
+            self.state.d_dot += u * (h_dot - u.dot(&self.state.d_dot));
         }
     }
 
@@ -211,7 +267,7 @@ impl Plant {
         (r - q) * (w * w) - q_dot * (2.0 * w)
     }
 
-    fn spherical_deriv(&self, r: Vector2<f64>, q: Vector2<f64>, q_dot: Vector2<f64>, d: Vector3<f64>, d_dot: Vector3<f64>) -> Deriv {
+    fn spherical_deriv(&self, r: Vector2<f64>, q: Vector2<f64>, q_dot: Vector2<f64>, d: Vector3<f64>, d_dot: Vector3<f64>, h_dot: f64) -> Deriv {
         let p = &self.params;
         let h2 = d.norm_squared();
         let a_c = self.platform_accel(r, q, q_dot);
@@ -225,29 +281,32 @@ impl Plant {
         // Solving for T/m (per unit length) gives the closed form below.
         let a_c3 = Vector3::new(a_c.x, a_c.y, 0.0);
         let dxy2 = d.x * d.x + d.y * d.y;
-        let tension = (d.dot(&(grav + f_ext - a_c3)) + d_dot.norm_squared()) / (h2 + p.mass_ratio * dxy2);
+        // With hoisting |d|² = h(t)²: d·d̈ = ḣ² + h ḧ − |ḋ|², ḧ = 0 within a step.
+        let tension = (d.dot(&(grav + f_ext - a_c3)) + d_dot.norm_squared() - h_dot * h_dot) / (h2 + p.mass_ratio * dxy2);
         let q_ddot = a_c + d.xy() * (p.mass_ratio * tension);
         let q_ddot3 = Vector3::new(q_ddot.x, q_ddot.y, 0.0);
         let d_ddot = grav + f_ext - q_ddot3 - d * tension;
         (q_dot, q_ddot, d_dot, d_ddot)
     }
 
-    fn step_spherical(&mut self, dt: f64, r: Vector2<f64>) {
+    fn step_spherical(&mut self, dt: f64, r: Vector2<f64>, hd: f64) {
         let s = self.state;
-        let k1 = self.spherical_deriv(r, s.q, s.q_dot, s.d, s.d_dot);
-        let k2 = self.spherical_deriv(r, s.q + k1.0 * (dt / 2.0), s.q_dot + k1.1 * (dt / 2.0), s.d + k1.2 * (dt / 2.0), s.d_dot + k1.3 * (dt / 2.0));
-        let k3 = self.spherical_deriv(r, s.q + k2.0 * (dt / 2.0), s.q_dot + k2.1 * (dt / 2.0), s.d + k2.2 * (dt / 2.0), s.d_dot + k2.3 * (dt / 2.0));
-        let k4 = self.spherical_deriv(r, s.q + k3.0 * dt, s.q_dot + k3.1 * dt, s.d + k3.2 * dt, s.d_dot + k3.3 * dt);
+        let k1 = self.spherical_deriv(r, s.q, s.q_dot, s.d, s.d_dot, hd);
+        let k2 = self.spherical_deriv(r, s.q + k1.0 * (dt / 2.0), s.q_dot + k1.1 * (dt / 2.0), s.d + k1.2 * (dt / 2.0), s.d_dot + k1.3 * (dt / 2.0), hd);
+        let k3 = self.spherical_deriv(r, s.q + k2.0 * (dt / 2.0), s.q_dot + k2.1 * (dt / 2.0), s.d + k2.2 * (dt / 2.0), s.d_dot + k2.3 * (dt / 2.0), hd);
+        let k4 = self.spherical_deriv(r, s.q + k3.0 * dt, s.q_dot + k3.1 * dt, s.d + k3.2 * dt, s.d_dot + k3.3 * dt, hd);
         let c = dt / 6.0;
         let q = s.q + (k1.0 + k2.0 * 2.0 + k3.0 * 2.0 + k4.0) * c;
         let q_dot = s.q_dot + (k1.1 + k2.1 * 2.0 + k3.1 * 2.0 + k4.1) * c;
         let mut d = s.d + (k1.2 + k2.2 * 2.0 + k3.2 * 2.0 + k4.2) * c;
         let mut d_dot = s.d_dot + (k1.3 + k2.3 * 2.0 + k3.3 * 2.0 + k4.3) * c;
-        let h = self.params.cable_length;
-        let n = d.norm();
-        if n > 0.0 {
-            d *= h / n;
-            d_dot -= d * (d.dot(&d_dot) / (h * h));
+        if self.hoist.is_none() {
+            let h = self.params.cable_length;
+            let n = d.norm();
+            if n > 0.0 {
+                d *= h / n;
+                d_dot -= d * (d.dot(&d_dot) / (h * h));
+            }
         }
         self.state.q = q;
         self.state.q_dot = q_dot;
@@ -255,12 +314,13 @@ impl Plant {
         self.state.d_dot = d_dot;
     }
 
-    fn step_linear(&mut self, dt: f64, r: Vector2<f64>) {
-        // State (q, q̇, θ, θ̇): q̈ = a_c(r, q, q̇), θ̈ = −(g/h) θ − q̈ / h   (eq. 5)
+    fn step_linear(&mut self, dt: f64, r: Vector2<f64>, hd: f64) {
+        // State (q, q̇, θ, θ̇): q̈ = a_c(r, q, q̇), θ̈ = −(g/h) θ − q̈ / h − 2 (ḣ/h) θ̇
+        // (eq. 5, plus the variable-length term when hoisting).
         let (g, h) = (self.params.g, self.params.cable_length);
         let f = |q: Vector2<f64>, qd: Vector2<f64>, th: Vector2<f64>, thd: Vector2<f64>| {
             let qdd = self.platform_accel(r, q, qd);
-            (qd, qdd, thd, -th * (g / h) - qdd / h)
+            (qd, qdd, thd, -th * (g / h) - qdd / h - thd * (2.0 * hd / h))
         };
         let s = self.state;
         let k1 = f(s.q, s.q_dot, s.theta_lin, s.theta_dot_lin);

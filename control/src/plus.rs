@@ -26,8 +26,10 @@ use nalgebra::{Matrix2, Vector2};
 pub struct PlusConfig {
     /// The DRC law (gains, λ, limits).
     pub drc: DrcConfig,
-    /// The shaper whose steps form σ(l), designed for the believed h.
+    /// The shaper whose steps form the start of σ(l), designed for the believed h there.
     pub shaper: Shaper,
+    /// The shaper for the stop, designed for the believed h at the end (hoisting).
+    pub shaper_end: Shaper,
     /// Time constant (s) of the return to `L` after the plan ends.
     pub t_restore: f64,
     /// How far back (s of path parameter) end damping may take `l` from `L`.
@@ -57,16 +59,18 @@ impl DrcPlus {
     pub fn new(cfg: PlusConfig, t0: f64) -> Self {
         // The shaper's step response is piecewise constant: speed c_k = Σ_{i≤k} A_i from
         // t_k to t_{k+1}, covering c_k (t_{k+1} − t_k) of path parameter. The stop mirrors it.
-        let (t, a) = (&cfg.shaper.times, &cfg.shaper.amplitudes);
-        let mut up = Vec::new();
-        let mut down = Vec::new();
-        let mut c = 0.0;
-        for k in 0..t.len().saturating_sub(1) {
-            c += a[k];
-            let dt = t[k + 1] - t[k];
-            up.push((c * dt, c));
-            down.push(((1.0 - c) * dt, 1.0 - c));
-        }
+        let ramp = |sh: &Shaper, rising: bool| -> Ramp {
+            let (t, a) = (&sh.times, &sh.amplitudes);
+            let mut c = 0.0;
+            (0..t.len().saturating_sub(1))
+                .map(|k| {
+                    c += a[k];
+                    let v = if rising { c } else { 1.0 - c };
+                    (v * (t[k + 1] - t[k]), v)
+                })
+                .collect()
+        };
+        let (up, down) = (ramp(&cfg.shaper, true), ramp(&cfg.shaper_end, false));
         Self { cfg, t0, l: -t0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
     }
 

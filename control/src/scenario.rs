@@ -41,6 +41,8 @@ pub struct Scenario {
     pub path: PlannedPath,
     /// Plant parameters.
     pub plant: PlantParams,
+    /// Hoisting profile (cable length against time); `plant.cable_length` is then h(0).
+    pub hoist: Option<crate::plant::Hoist>,
     /// Initial swing angles (rad).
     pub initial_theta: Vector2<f64>,
     /// Initial swing rates (rad/s).
@@ -68,6 +70,7 @@ impl Scenario {
             name: name.to_string(),
             path,
             plant: PlantParams::default(),
+            hoist: None,
             initial_theta: Vector2::zeros(),
             initial_theta_dot: Vector2::zeros(),
             sensor: SensorParams::default(),
@@ -293,6 +296,7 @@ struct PlantFile {
     mass_ratio: Option<f64>,
     initial_theta: Option<[f64; 2]>,
     initial_theta_dot: Option<[f64; 2]>,
+    hoist: Option<Vec<[f64; 2]>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -434,6 +438,14 @@ impl ScenarioFile {
         }
         if let Some(t) = pl.initial_theta_dot {
             sc.initial_theta_dot = Vector2::new(t[0], t[1]);
+        }
+        if let Some(k) = &pl.hoist {
+            if k.is_empty() || k.windows(2).any(|w| w[1][0] <= w[0][0]) || k.iter().any(|p| !(p[0].is_finite() && p[1].is_finite() && p[1] >= 0.05)) {
+                return Err(invalid("plant.hoist", "[[t, h], ...] with increasing t (s) and h ≥ 0.05 m"));
+            }
+            let hoist = crate::plant::Hoist { knots: k.iter().map(|p| (p[0], p[1])).collect() };
+            sc.plant.cable_length = hoist.at(0.0).0;
+            sc.hoist = Some(hoist);
         }
         let se = &self.sensor;
         if let Some(r) = se.rate_hz {

@@ -131,9 +131,13 @@ pub fn scenario_gains(sc: &Scenario) -> Result<Matrix2<f64>> {
 pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<(crate::plus::DrcPlus, crate::estimator::SwingEstimator)> {
     let k = scenario_gains(sc)?;
     let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
+    // With hoisting, the stop is shaped for the cable length when the plan ends.
+    let ratio = sc.model_cable_length() / sc.plant.cable_length;
+    let h_end = sc.hoist.as_ref().map_or(sc.model_cable_length(), |h| h.at(sc.start_time + sc.plan_end()).0 * ratio);
     let cfg = crate::plus::PlusConfig {
         drc: DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits },
         shaper: Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping),
+        shaper_end: Shaper::design(sc.controller.plus_shaper, (sc.plant.g / h_end).sqrt(), sc.controller.shaper_damping),
         t_restore: 1.0,
         max_backoff: 0.5,
     };
@@ -168,6 +172,10 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
     let l_end = path.end();
     let mut plant = Plant::new(sc.plant, path.start(), sc.initial_theta, sc.initial_theta_dot);
     plant.barrier = sc.barrier;
+    plant.hoist = sc.hoist.clone();
+    // With hoisting the controller follows h(t) (its belief keeps the scenario's error ratio).
+    let belief_ratio = sc.model_cable_length() / sc.plant.cable_length;
+    let follows_h = sc.hoist.is_some() && sc.controller.gains.is_none() && sc.controller.lqr.is_none();
     let mut sensor = SwingSensor::new(sc.sensor);
     let mut gains = None;
     let mut outer = match controller {
@@ -197,6 +205,18 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
     let mut completed_at: Option<f64> = None;
     for k in 0..=n_max {
         let t = k as f64 * dt;
+        if follows_h {
+            let h_model = plant.params.cable_length * belief_ratio;
+            let k = Matrix2::identity() * crate::drc::damping_gain(sc.controller.xi, h_model, sc.plant.g);
+            match &mut outer {
+                Outer::Drc(d) => d.set_gains(k),
+                Outer::Plus(d, est) => {
+                    d.set_gains(k);
+                    est.set_cable_length(h_model);
+                }
+                _ => {}
+            }
+        }
         let theta_true = plant.theta();
         let sample = sensor.update(t, theta_true);
         let meas = sample.map(|s| s.theta);
