@@ -34,10 +34,27 @@ pub struct PlusConfig {
     pub t_restore: f64,
     /// How far back (s of path parameter) end damping may take `l` from `L`.
     pub max_backoff: f64,
+    /// Path parameters of polyline vertices to pass with the shaper's stop-and-go steps
+    /// (empty: corners at full speed). At a vertex the velocity changes direction; slowing
+    /// down in the shaper's steps before it and speeding up after it cancels the swing the
+    /// corner would excite, across the path as well as along it.
+    pub vertices: Vec<f64>,
 }
 
 /// A speed ramp: stretches of path parameter (s) with their nominal speed.
 type Ramp = Vec<(f64, f64)>;
+
+/// Speed of `ramp` laid out from `start` at parameter `l`; 1 outside it.
+fn ramp_at(ramp: &Ramp, start: f64, l: f64) -> f64 {
+    let mut at = start;
+    for (len, speed) in ramp {
+        if l >= at && l < at + len {
+            return *speed;
+        }
+        at += len;
+    }
+    1.0
+}
 
 /// The `drc-plus` controller.
 #[derive(Debug, Clone)]
@@ -96,21 +113,12 @@ impl DrcPlus {
         if l >= l_end {
             return 0.0;
         }
-        let mut sigma: f64 = 1.0;
-        let mut at = 0.0;
-        for (len, speed) in &self.up {
-            if l < at + len {
-                sigma = sigma.min(*speed);
-                break;
-            }
-            at += len;
-        }
-        let mut at = l_end - self.down.iter().map(|d| d.0).sum::<f64>();
-        for (len, speed) in &self.down {
-            if l >= at && l < at + len {
-                sigma = sigma.min(*speed);
-            }
-            at += len;
+        let mut sigma = ramp_at(&self.up, 0.0, l);
+        let down_len: f64 = self.down.iter().map(|d| d.0).sum();
+        sigma = sigma.min(ramp_at(&self.down, l_end - down_len, l));
+        for v in &self.cfg.vertices {
+            let before: f64 = self.down.iter().map(|d| d.0).sum();
+            sigma = sigma.min(ramp_at(&self.down, v - before, l)).min(ramp_at(&self.up, *v, l));
         }
         sigma
     }

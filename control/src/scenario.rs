@@ -30,6 +30,8 @@ pub struct ControllerParams {
     pub shaper_damping: f64,
     /// The shaper `drc-plus` applies to its time law along the path.
     pub plus_shaper: crate::shaper::ShaperKind,
+    /// `drc-plus` passes polyline vertices with the shaper's stop-and-go steps.
+    pub plus_vertices: bool,
 }
 
 /// Everything one simulation needs.
@@ -83,6 +85,7 @@ impl Scenario {
                 cable_length: None,
                 shaper_damping: 0.0,
                 plus_shaper: crate::shaper::ShaperKind::Zv,
+                plus_vertices: true,
             },
             barrier: None,
             start_time: 0.2,
@@ -322,6 +325,7 @@ struct ControllerFile {
     cable_length: Option<f64>,
     shaper_damping: Option<f64>,
     plus_shaper: Option<String>,
+    plus_vertices: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -469,6 +473,9 @@ impl ScenarioFile {
         sc.controller.limits.tau_ddot_max = c.tau_ddot_max;
         sc.controller.cable_length = c.cable_length;
         set(&mut sc.controller.shaper_damping, c.shaper_damping);
+        if let Some(v) = c.plus_vertices {
+            sc.controller.plus_vertices = v;
+        }
         if let Some(k) = &c.plus_shaper {
             sc.controller.plus_shaper = match k.as_str() {
                 "zv" => crate::shaper::ShaperKind::Zv,

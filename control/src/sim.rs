@@ -140,6 +140,17 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<(crate::plus::DrcPlus
         shaper_end: Shaper::design(sc.controller.plus_shaper, (sc.plant.g / h_end).sqrt(), sc.controller.shaper_damping),
         t_restore: 1.0,
         max_backoff: 0.5,
+        // Shaped corners only where both segments are long enough to hold the steps (at
+        // least the shaper's duration): on a shorter segment the steps would overlap and
+        // no longer cancel (test1's first segment, 0.41 s).
+        vertices: match (&sc.path, sc.controller.plus_vertices) {
+            (crate::path::PlannedPath::Polyline(p), true) => {
+                let k = p.knots();
+                let need = Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping).duration();
+                (1..k.len() - 1).filter(|&i| k[i] - k[i - 1] >= need && k[i + 1] - k[i] >= need).map(|i| k[i]).collect()
+            }
+            _ => Vec::new(),
+        },
     };
     let est = crate::estimator::SwingEstimator::new(
         crate::estimator::EstimatorParams {

@@ -98,3 +98,21 @@ proptest! {
         prop_assert!(run.metrics.completion_s.is_some());
     }
 }
+
+/// A right angle between two 1.5 s segments: passing the vertex with the shaper's
+/// stop-and-go steps cancels the corner's swing across the path too. Measured: residual
+/// 1.82° → 0.28°, max 1.92° → 0.72° (DRC: 2.67°, 2.67°), corner cutting 1.33 → 0.67 mm,
+/// for 1.2 s more travel.
+#[test]
+fn shaped_vertices_cancel_the_swing_a_corner_excites() {
+    let mut sc = Scenario::test1();
+    sc.path = PlannedPath::Polyline(Polyline::with_axis_speed(vec![Vector2::zeros(), Vector2::new(0.15, 0.0), Vector2::new(0.15, 0.15)], 0.1).unwrap());
+    let with = m(&sc, Controller::DrcPlus);
+    sc.controller.plus_vertices = false;
+    let without = m(&sc, Controller::DrcPlus);
+    let drc = m(&sc, Controller::Drc);
+    assert!(with.residual_peak_rad.unwrap() < 0.25 * without.residual_peak_rad.unwrap(), "{with:?} vs {without:?}");
+    assert!(with.residual_peak_rad.unwrap() < 0.2 * drc.residual_peak_rad.unwrap());
+    assert!(with.residual_peak_rad.unwrap() < 5.2e-3, "below the 0.3° goal here");
+    assert!(with.path_dev_m < 0.7 * without.path_dev_m);
+}
