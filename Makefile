@@ -7,13 +7,10 @@ CARGO ?= cargo
 OUT ?= out/demo
 BIN := target/release/craneswing
 
-.PHONY: setup demo test bench fmt clean
+.PHONY: setup demo test bench clean
 
 setup:
 	@bash scripts/setup.sh
-
-$(BIN): setup
-	$(CARGO) build --release -p craneswing-bridge
 
 demo: setup
 	$(CARGO) build --release -p craneswing-bridge
