@@ -39,6 +39,11 @@ pub struct PlusConfig {
     /// down in the shaper's steps before it and speeding up after it cancels the swing the
     /// corner would excite, across the path as well as along it.
     pub vertices: Vec<f64>,
+    /// Segments too short for the steps, `(l_start, l_end, speed)`: run at the constant
+    /// speed that makes them last exactly one swing period. A velocity pulse one period
+    /// long has no component at the swing frequency, so such a segment excites nothing,
+    /// along or across the path.
+    pub slow_segments: Vec<(f64, f64, f64)>,
 }
 
 /// A speed ramp: stretches of path parameter (s) with their nominal speed.
@@ -113,9 +118,16 @@ impl DrcPlus {
         if l >= l_end {
             return 0.0;
         }
-        let mut sigma = ramp_at(&self.up, 0.0, l);
+        if let Some((_, _, v)) = self.cfg.slow_segments.iter().find(|(a, b, _)| l >= *a && l < *b) {
+            return *v;
+        }
+        let starts_slow = self.cfg.slow_segments.iter().any(|(a, _, _)| *a <= 0.0);
+        let ends_slow = self.cfg.slow_segments.iter().any(|(_, b, _)| *b >= l_end);
+        let mut sigma = if starts_slow { 1.0 } else { ramp_at(&self.up, 0.0, l) };
         let down_len: f64 = self.down.iter().map(|d| d.0).sum();
-        sigma = sigma.min(ramp_at(&self.down, l_end - down_len, l));
+        if !ends_slow {
+            sigma = sigma.min(ramp_at(&self.down, l_end - down_len, l));
+        }
         for v in &self.cfg.vertices {
             let before: f64 = self.down.iter().map(|d| d.0).sum();
             sigma = sigma.min(ramp_at(&self.down, v - before, l)).min(ramp_at(&self.up, *v, l));

@@ -32,6 +32,9 @@ pub struct ControllerParams {
     pub plus_shaper: crate::shaper::ShaperKind,
     /// `drc-plus` passes polyline vertices with the shaper's stop-and-go steps.
     pub plus_vertices: bool,
+    /// `drc-plus` runs segments too short for the steps at the speed that makes them last
+    /// one swing period (cancels their swing, costs time). Off by default.
+    pub plus_slow_segments: bool,
 }
 
 /// Everything one simulation needs.
@@ -86,6 +89,7 @@ impl Scenario {
                 shaper_damping: 0.0,
                 plus_shaper: crate::shaper::ShaperKind::Zv,
                 plus_vertices: true,
+                plus_slow_segments: false,
             },
             barrier: None,
             start_time: 0.2,
@@ -326,6 +330,7 @@ struct ControllerFile {
     shaper_damping: Option<f64>,
     plus_shaper: Option<String>,
     plus_vertices: Option<bool>,
+    plus_slow_segments: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -475,6 +480,9 @@ impl ScenarioFile {
         set(&mut sc.controller.shaper_damping, c.shaper_damping);
         if let Some(v) = c.plus_vertices {
             sc.controller.plus_vertices = v;
+        }
+        if let Some(v) = c.plus_slow_segments {
+            sc.controller.plus_slow_segments = v;
         }
         if let Some(k) = &c.plus_shaper {
             sc.controller.plus_shaper = match k.as_str() {

@@ -134,24 +134,39 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<(crate::plus::DrcPlus
     // With hoisting, the stop is shaped for the cable length when the plan ends.
     let ratio = sc.model_cable_length() / sc.plant.cable_length;
     let h_end = sc.hoist.as_ref().map_or(sc.model_cable_length(), |h| h.at(sc.start_time + sc.plan_end()).0 * ratio);
-    let cfg = crate::plus::PlusConfig {
+    let mut cfg = crate::plus::PlusConfig {
         drc: DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits },
         shaper: Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping),
         shaper_end: Shaper::design(sc.controller.plus_shaper, (sc.plant.g / h_end).sqrt(), sc.controller.shaper_damping),
         t_restore: 1.0,
         max_backoff: 0.5,
-        // Shaped corners only where both segments are long enough to hold the steps (at
-        // least the shaper's duration): on a shorter segment the steps would overlap and
-        // no longer cancel (test1's first segment, 0.41 s).
-        vertices: match (&sc.path, sc.controller.plus_vertices) {
-            (crate::path::PlannedPath::Polyline(p), true) => {
-                let k = p.knots();
-                let need = Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping).duration();
-                (1..k.len() - 1).filter(|&i| k[i] - k[i - 1] >= need && k[i + 1] - k[i] >= need).map(|i| k[i]).collect()
-            }
-            _ => Vec::new(),
-        },
+        // Corners: a vertex between two segments long enough to hold the steps (at least the
+        // shaper's duration) gets the stop-and-go steps. With `plus_slow_segments`, a shorter
+        // segment runs at the speed that makes it last one swing period, and the long
+        // segment next to it starts or stops in steps at their vertex.
+        vertices: Vec::new(),
+        slow_segments: Vec::new(),
     };
+    if let (crate::path::PlannedPath::Polyline(p), true) = (&sc.path, sc.controller.plus_vertices) {
+        let k = p.knots();
+        let need = Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping).duration();
+        let period = 2.0 * std::f64::consts::PI / wn;
+        let long = |i: usize| k[i + 1] - k[i] >= need;
+        for i in (0..k.len() - 1).filter(|_| sc.controller.plus_slow_segments) {
+            if !long(i) {
+                let d = k[i + 1] - k[i];
+                let periods = (d / period).ceil().max(1.0);
+                cfg.slow_segments.push((k[i], k[i + 1], d / (periods * period)));
+            }
+        }
+        cfg.vertices = (1..k.len() - 1).filter(|&i| long(i - 1) && long(i)).map(|i| k[i]).collect();
+        // A long segment next to a slow one still starts or stops in steps at that vertex.
+        for i in (1..k.len() - 1).filter(|_| sc.controller.plus_slow_segments) {
+            if long(i - 1) != long(i) {
+                cfg.vertices.push(k[i]);
+            }
+        }
+    }
     let est = crate::estimator::SwingEstimator::new(
         crate::estimator::EstimatorParams {
             cable_length: sc.model_cable_length(),
