@@ -27,10 +27,9 @@ use crate::clock::{monotonic_ns, Schedule};
 use crate::error::{BridgeError, Result};
 use crate::protocol::{ref_flags, Packet, Reference, SequenceFilter, Watchdog};
 use craneswing_control::{scenario_gains, Controller, Drc, DrcConfig, Scenario};
-use craneswing_vision::detect::{Band, Detection, Detector, Pixel};
-use craneswing_vision::measure::{plane_measurement, LivePairer, Method, PlaneMeasurement};
-use craneswing_vision::offline::detector_params;
-use craneswing_vision::recording::MonoFrame;
+use craneswing_vision::detect::Detector;
+use craneswing_vision::measure::{LivePairer, Method, PlaneMeasurement};
+use craneswing_vision::offline::{detector_params, measure_frame};
 use craneswing_vision::source::FrameSource;
 use craneswing_vision::{Axis, CameraConfig, Rig};
 use nalgebra::Vector2;
@@ -136,13 +135,6 @@ struct SwingMsg {
     theta: Option<Vector2<f64>>,
 }
 
-fn measure<P: Pixel>(det: &mut Detector, cam: &CameraConfig, data: &[P], t_ns: i64) -> (Option<Detection>, Option<PlaneMeasurement>) {
-    let Some(band) = Band::new(data, cam.width as usize, cam.width as usize, cam.roi_top as usize, cam.roi_rows as usize) else { return (None, None) };
-    let Ok(d) = det.detect(&band) else { return (None, None) };
-    let p = plane_measurement(&cam.model, &d, t_ns);
-    (Some(d), p)
-}
-
 type ShowTx = crossbeam_channel::Sender<craneswing_vision::show::ShowFrame>;
 
 fn spawn_camera(axis: Axis, mut source: Box<dyn FrameSource>, cam: CameraConfig, diameter: f64, tx: crossbeam_channel::Sender<CamMsg>, stop: Arc<AtomicBool>, show: Option<ShowTx>) -> std::io::Result<std::thread::JoinHandle<()>> {
@@ -155,10 +147,11 @@ fn spawn_camera(axis: Axis, mut source: Box<dyn FrameSource>, cam: CameraConfig,
                 Ok(Some(f)) => {
                     errors = 0;
                     let size_ok = f.frame.size() == (cam.width as usize, cam.height as usize);
-                    let (detection, plane) = match (&f.frame, size_ok) {
-                        (MonoFrame::U8 { data, .. }, true) => measure(&mut det, &cam, data, f.t_ns),
-                        (MonoFrame::U16 { data, .. }, true) => measure(&mut det, &cam, data, f.t_ns),
-                        _ => (None, None),
+                    let (detection, plane) = if size_ok {
+                        let (d, p) = measure_frame(&mut det, &cam, &f.frame, f.t_ns);
+                        (d.ok(), p)
+                    } else {
+                        (None, None)
                     };
                     if let Some(s) = show.as_ref().filter(|_| f.seq % 4 == 0) {
                         let caption = match &detection {

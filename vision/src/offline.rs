@@ -14,7 +14,7 @@
 use crate::detect::{Band, Detection, Detector, DetectorParams, Pixel};
 use crate::error::{Result, VisionError};
 use crate::geometry::Axis;
-use crate::measure::{combine, plane_measurement, Method};
+use crate::measure::{combine, plane_measurement, Method, PlaneMeasurement};
 use crate::recording::{camera_dir, decode_frame, read_frame_index, read_truth, truth_at, FrameEntry, MonoFrame};
 use crate::rig::{CameraConfig, Polarity, Rig};
 use nalgebra::{Vector2, Vector3};
@@ -102,6 +102,17 @@ fn run_band<P: Pixel>(det: &mut Detector, data: &[P], cam: &CameraConfig) -> std
     det.detect(&band).map_err(|r| r.to_string())
 }
 
+/// Measure one frame of `cam` (8- or 16-bit): the detection (or why there is none) and the
+/// cable plane. The one per-frame measurement step of offline and live processing.
+pub fn measure_frame(det: &mut Detector, cam: &CameraConfig, frame: &MonoFrame, t_ns: i64) -> (std::result::Result<Detection, String>, Option<PlaneMeasurement>) {
+    let d = match frame {
+        MonoFrame::U8 { data, .. } => run_band(det, data, cam),
+        MonoFrame::U16 { data, .. } => run_band(det, data, cam),
+    };
+    let plane = d.as_ref().ok().and_then(|d| plane_measurement(&cam.model, d, t_ns));
+    (d, plane)
+}
+
 /// Measure every frame of one camera. `progress()` is called after each frame.
 pub fn process_camera(entries: &[FrameEntry], cam: &CameraConfig, rig: &Rig, overlay: Option<&Path>, warnings: &mut Vec<String>, progress: &mut dyn FnMut()) -> Vec<FrameResult> {
     let mut det = Detector::new(detector_params(cam, rig.cable_diameter));
@@ -121,11 +132,7 @@ pub fn process_camera(entries: &[FrameEntry], cam: &CameraConfig, rig: &Rig, ove
             }
             Ok(frame) => {
                 let start = Instant::now();
-                let d = match &frame {
-                    MonoFrame::U8 { data, .. } => run_band(&mut det, data, cam),
-                    MonoFrame::U16 { data, .. } => run_band(&mut det, data, cam),
-                };
-                let plane = d.as_ref().ok().and_then(|d| plane_measurement(&cam.model, d, e.t_ns));
+                let (d, plane) = measure_frame(&mut det, cam, &frame, e.t_ns);
                 res.latency_us = Some(start.elapsed().as_secs_f64() * 1e6);
                 match (&d, plane) {
                     (Ok(d), Some(p)) => {
