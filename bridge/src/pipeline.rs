@@ -280,8 +280,7 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
         Controller::DrcPlus => Some(craneswing_control::drc_plus_for(sc, 0.0)?),
         _ => None,
     };
-    let mut last_capture_ns = i64::MIN;
-    let follows_h = sc.controller.gains.is_none() && sc.controller.lqr.is_none();
+    let follows_h = sc.gains_follow_cable_length();
     let mut h_reported = sc.model_cable_length();
     let mut plan_l = -sc.start_time; // for `off`
     let max_s = cfg.max_seconds.unwrap_or(sc.start_time + l_end + sc.residual_window + 1.0);
@@ -322,13 +321,12 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
                         // Hoisting: gains (eq. 17) and the estimator follow the reported length.
                         if follows_h && s.cable_length > 0.05 && (s.cable_length - h_reported).abs() > 1e-4 {
                             h_reported = s.cable_length;
-                            let k = nalgebra::Matrix2::identity() * craneswing_control::damping_gain(sc.controller.xi, h_reported, sc.plant.g);
+                            let k = sc.damping_gains(h_reported);
                             if let Some(d) = drc.as_mut() {
                                 d.set_gains(k);
                             }
-                            if let Some((p, est)) = plus.as_mut() {
-                                p.set_gains(k);
-                                est.set_cable_length(h_reported);
+                            if let Some(p) = plus.as_mut() {
+                                p.follow_cable_length(h_reported, k);
                             }
                         }
                     }
@@ -344,11 +342,10 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
         let swing = newest.filter(|m| now - m.t_capture_ns <= cfg.stale_after_ns).and_then(|m| m.theta.map(|t| (t, m)));
         let mut flags = 0u32;
         let t_loop = (now - start) as f64 / 1e9;
-        let (q_ref, tau, l) = if let Some((p, est)) = plus.as_mut() {
-            // drc-plus: the estimator takes each sample at its capture time.
-            if let Some((theta, m)) = swing.filter(|s| s.1.t_capture_ns > last_capture_ns) {
-                last_capture_ns = m.t_capture_ns;
-                est.update((m.t_capture_ns - start) as f64 / 1e9, theta);
+        let (q_ref, tau, l) = if let Some(p) = plus.as_mut() {
+            // drc-plus: the estimator takes each sample at its capture time (once).
+            if let Some((theta, m)) = swing {
+                p.observe((m.t_capture_ns - start) as f64 / 1e9, theta);
             }
             let o = if link_down || swing.is_none() {
                 flags |= ref_flags::HOLD;
@@ -356,11 +353,10 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
                     flags |= ref_flags::STALE_SWING;
                     report.stale_ticks += 1;
                 }
-                p.hold(t_loop + dt, path)
+                p.hold(t_loop + dt, dt, path)
             } else {
-                p.step(t_loop + dt, dt, est.theta(), path)
+                p.step(t_loop + dt, dt, path)
             };
-            est.predict(dt, o.q_ref);
             (o.q_ref, o.tau, o.l)
         } else if link_down {
             flags |= ref_flags::HOLD;

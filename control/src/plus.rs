@@ -177,3 +177,41 @@ impl DrcPlus {
         DrcOutput { q_ref: path.position(self.l), tau, tau_dot: self.tau_dot, l: self.l, beta, limited }
     }
 }
+
+/// `drc-plus` with its swing estimator, in the order a control loop needs them: camera
+/// samples go to the estimator at their capture time, each step acts on the estimate of
+/// the current swing, and the reference sent drives the estimator's prediction.
+#[derive(Debug, Clone)]
+pub struct DrcPlusLoop {
+    /// The controller.
+    pub controller: DrcPlus,
+    /// The swing estimator.
+    pub estimator: crate::estimator::SwingEstimator,
+}
+
+impl DrcPlusLoop {
+    /// A camera sample captured at `t_capture` (s); samples not newer than the last are ignored.
+    pub fn observe(&mut self, t_capture: f64, theta: Vector2<f64>) {
+        self.estimator.update(t_capture, theta);
+    }
+
+    /// The cable length changed (hoisting): new gains, and the estimator's model follows.
+    pub fn follow_cable_length(&mut self, cable_length: f64, gains: Matrix2<f64>) {
+        self.controller.set_gains(gains);
+        self.estimator.set_cable_length(cable_length);
+    }
+
+    /// One control step ending at `t`, acting on the estimated current swing.
+    pub fn step(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
+        let out = self.controller.step(t, dt, self.estimator.theta(), path);
+        self.estimator.predict(dt, out.q_ref);
+        out
+    }
+
+    /// One step without usable swing data: the reference holds its point on the path.
+    pub fn hold(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
+        let out = self.controller.hold(t, path);
+        self.estimator.predict(dt, out.q_ref);
+        out
+    }
+}

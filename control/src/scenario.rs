@@ -161,6 +161,17 @@ impl Scenario {
         self.duration.unwrap_or(self.start_time + 2.0 * self.plan_end() + self.residual_window + 2.0)
     }
 
+    /// Do the controller's gains follow the cable length (hoisting)? Only eq. (17) gains do;
+    /// explicit and LQR gains stay as given.
+    pub fn gains_follow_cable_length(&self) -> bool {
+        self.controller.gains.is_none() && self.controller.lqr.is_none()
+    }
+
+    /// The eq. (17) gains for a cable length `h` (m).
+    pub fn damping_gains(&self, h: f64) -> Matrix2<f64> {
+        Matrix2::identity() * crate::drc::damping_gain(self.controller.xi, h, self.plant.g)
+    }
+
     /// The cable length the controller believes (m).
     pub fn model_cable_length(&self) -> f64 {
         self.controller.cable_length.unwrap_or(self.plant.cable_length)

@@ -128,7 +128,7 @@ pub fn scenario_gains(sc: &Scenario) -> Result<Matrix2<f64>> {
 
 /// The `drc-plus` controller and its swing estimator for a scenario, the estimator's
 /// clock starting at `t_start` (s).
-pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<(crate::plus::DrcPlus, crate::estimator::SwingEstimator)> {
+pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusLoop> {
     let k = scenario_gains(sc)?;
     let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
     // With hoisting, the stop is shaped for the cable length when the plan ends.
@@ -179,14 +179,14 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<(crate::plus::DrcPlus
         t_start,
         sc.path.start(),
     );
-    Ok((crate::plus::DrcPlus::new(cfg, sc.start_time), est))
+    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est })
 }
 
 enum Outer {
     Off,
     Drc(Drc),
     Shaped(Shaper),
-    Plus(Box<crate::plus::DrcPlus>, Box<crate::estimator::SwingEstimator>),
+    Plus(Box<crate::plus::DrcPlusLoop>),
 }
 
 /// Run a scenario with a controller.
@@ -201,7 +201,7 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
     plant.hoist = sc.hoist.clone();
     // With hoisting the controller follows h(t) (its belief keeps the scenario's error ratio).
     let belief_ratio = sc.model_cable_length() / sc.plant.cable_length;
-    let follows_h = sc.hoist.is_some() && sc.controller.gains.is_none() && sc.controller.lqr.is_none();
+    let follows_h = sc.hoist.is_some() && sc.gains_follow_cable_length();
     let mut sensor = SwingSensor::new(sc.sensor);
     let mut gains = None;
     let mut outer = match controller {
@@ -212,9 +212,8 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
             Outer::Drc(Drc::new(DrcConfig { gains: k, lambda: sc.controller.lambda, limits: sc.controller.limits }, -t0))
         }
         Controller::DrcPlus => {
-            let (plus, est) = drc_plus_for(sc, 0.0)?;
             gains = Some(scenario_gains(sc)?);
-            Outer::Plus(Box::new(plus), Box::new(est))
+            Outer::Plus(Box::new(drc_plus_for(sc, 0.0)?))
         }
         c => {
             let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
@@ -233,13 +232,10 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
         let t = k as f64 * dt;
         if follows_h {
             let h_model = plant.params.cable_length * belief_ratio;
-            let k = Matrix2::identity() * crate::drc::damping_gain(sc.controller.xi, h_model, sc.plant.g);
+            let k = sc.damping_gains(h_model);
             match &mut outer {
                 Outer::Drc(d) => d.set_gains(k),
-                Outer::Plus(d, est) => {
-                    d.set_gains(k);
-                    est.set_cable_length(h_model);
-                }
+                Outer::Plus(p) => p.follow_cable_length(h_model, k),
                 _ => {}
             }
         }
@@ -254,12 +250,11 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
                 let out = d.step(dt, meas.unwrap_or_else(Vector2::zeros), path);
                 (out.q_ref, out.tau, out.l)
             }
-            Outer::Plus(d, est) => {
+            Outer::Plus(p) => {
                 if let Some(s) = sample {
-                    est.update(s.t, s.theta);
+                    p.observe(s.t, s.theta);
                 }
-                let out = d.step(t + dt, dt, est.theta(), path);
-                est.predict(dt, out.q_ref);
+                let out = p.step(t + dt, dt, path);
                 (out.q_ref, out.tau, out.l)
             }
         };
