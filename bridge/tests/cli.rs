@@ -7,15 +7,8 @@ fn craneswing() -> Command {
     Command::new(env!("CARGO_BIN_EXE_craneswing"))
 }
 
-/// A fresh folder per call (tests run in parallel).
-fn scratch(name: &str) -> PathBuf {
-    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("craneswing-cli-{}-{n}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::scratch;
 
 #[test]
 fn json_prints_one_object_per_run_with_the_contract_keys() {
