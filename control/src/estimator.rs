@@ -79,8 +79,14 @@ impl SwingEstimator {
         }
     }
 
-    /// Advance by `dt` with the reference `r` sent for this step (m).
-    pub fn predict(&mut self, dt: f64, r: Vector2<f64>) {
+    /// The estimator's clock (s).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Advance by `dt` with the reference `r` sent for this step (m); returns the platform
+    /// acceleration the inner-loop model applies over it (m/s²).
+    pub fn predict(&mut self, dt: f64, r: Vector2<f64>) -> Vector2<f64> {
         let w = self.prm.omega;
         let accel = (r - self.q) * (w * w) - self.q_dot * (2.0 * w);
         self.hist.push_back(Entry { t: self.t, x: self.x, p: self.p, accel, dt });
@@ -91,6 +97,7 @@ impl SwingEstimator {
         self.q_dot += accel * dt;
         self.q += self.q_dot * dt;
         self.t += dt;
+        accel
     }
 
     /// A camera sample `theta` captured at `t_capture` (only new samples are used).
@@ -137,6 +144,11 @@ impl SwingEstimator {
     /// Current swing estimate θ̂ (rad).
     pub fn theta(&self) -> Vector2<f64> {
         Vector2::new(self.x[0][0], self.x[1][0])
+    }
+
+    /// The inner-loop model's platform position (m) and velocity (m/s).
+    pub fn platform(&self) -> (Vector2<f64>, Vector2<f64>) {
+        (self.q, self.q_dot)
     }
 
     /// Current swing-rate estimate (rad/s).

@@ -12,12 +12,14 @@
 pub mod drc;
 pub mod error;
 pub mod estimator;
+pub mod identify;
 pub mod path;
 pub mod plant;
 pub mod plus;
 pub mod scenario;
 pub mod sensor;
 pub mod shaper;
+pub mod timelaw;
 pub mod sweep;
 pub mod sim;
 

@@ -19,6 +19,7 @@
 use crate::drc::{DrcConfig, DrcOutput};
 use crate::path::PlannedPath;
 use crate::shaper::Shaper;
+use crate::timelaw::{LawSettings, PlanStart, TimeLaw};
 use nalgebra::{Matrix2, Vector2};
 
 /// Settings of the extensions.
@@ -44,6 +45,54 @@ pub struct PlusConfig {
     /// long has no component at the swing frequency, so such a segment excites nothing,
     /// along or across the path.
     pub slow_segments: Vec<(f64, f64, f64)>,
+    /// A planned time law ([`TimeLaw`]) that replaces σ(l): `l = l(ν)` on a clock ν that DRC
+    /// delays, with DRC acting on the deviation from the swing the law predicts.
+    pub law: Option<TimeLaw>,
+    /// How the law is replanned from the estimated state while the plan runs.
+    pub replan: Option<Replan>,
+    /// Deviations from the planned swing smaller than this (rad) are taken as estimation noise.
+    pub deadband: f64,
+}
+
+/// Receding-horizon replanning of the time law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Replan {
+    /// What the planner assumes and trades.
+    pub settings: LawSettings,
+    /// Replan this often (s); infinite: only when DRC has delayed the law by `after_delay`.
+    pub period: f64,
+    /// Replan once DRC has held the law back this long (s) since it was planned: its
+    /// predicted swing no longer describes the motion.
+    pub after_delay: f64,
+    /// Nominal swing recorded this long past the law's end (s).
+    pub tail: f64,
+    /// The law's time step (s).
+    pub dt: f64,
+}
+
+/// Online identification of the swing frequency, and what follows a new estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identify {
+    /// Search band (rad/s), fixed around the configured belief.
+    pub band: (f64, f64),
+    /// Check this often (s).
+    pub period: f64,
+    /// Largest relative standard deviation of an estimate that may be adopted.
+    pub max_std: f64,
+    /// Adopt an estimate that differs from the current belief by more than this fraction
+    /// and by more than three standard deviations.
+    pub threshold: f64,
+    /// Recompute the gains from this damping ratio (eq. 17) for the new length; `None`
+    /// keeps explicit or LQR gains.
+    pub xi: Option<f64>,
+    /// λ of eq. (12), for the gains.
+    pub lambda: f64,
+}
+
+/// `v` shrunk towards zero by `by` (soft threshold on its length).
+fn shrink(v: Vector2<f64>, by: f64) -> Vector2<f64> {
+    let n = v.norm();
+    if n <= by { Vector2::zeros() } else { v * (1.0 - by / n) }
 }
 
 /// A speed ramp: stretches of path parameter (s) with their nominal speed.
@@ -64,9 +113,17 @@ fn ramp_at(ramp: &Ramp, start: f64, l: f64) -> f64 {
 /// The `drc-plus` controller.
 #[derive(Debug, Clone)]
 pub struct DrcPlus {
-    cfg: PlusConfig,
+    /// Its settings.
+    pub cfg: PlusConfig,
     t0: f64,
     l: f64,
+    /// The planned law in force, if any, and its clock ν (s since it was planned, delayed
+    /// by DRC; negative before the motion starts).
+    law: Option<TimeLaw>,
+    nu: f64,
+    /// When the law was last (re)planned, and since when `l` has not moved (s).
+    planned_at: f64,
+    still_since: f64,
     ended: bool,
     backoff: f64,
     tau_dot: f64,
@@ -93,7 +150,8 @@ impl DrcPlus {
                 .collect()
         };
         let (up, down) = (ramp(&cfg.shaper, true), ramp(&cfg.shaper_end, false));
-        Self { cfg, t0, l: -t0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
+        let law = cfg.law.clone();
+        Self { cfg, t0, l: -t0, law, nu: -t0, planned_at: t0, still_since: t0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
     }
 
     /// Replace the gains (the cable length changed).
@@ -135,13 +193,79 @@ impl DrcPlus {
         sigma
     }
 
+    /// Whether a planned law runs that can still be replanned (moving, not ended).
+    pub fn replannable(&self) -> bool {
+        self.cfg.replan.is_some() && self.law.is_some() && !self.ended && self.nu >= 0.0
+    }
+
+    /// Whether the planned law is due for a replan at `t`.
+    pub fn replan_due(&self, t: f64) -> bool {
+        match (&self.cfg.replan, &self.law) {
+            (Some(r), Some(_)) => {
+                let behind = (t - self.planned_at) - self.nu;
+                !self.ended && self.nu >= 0.0 && (t - self.planned_at >= r.period - 1e-9 || behind >= r.after_delay)
+            }
+            _ => false,
+        }
+    }
+
+    /// Replan the rest of the law at `t` from the estimated swing and platform state.
+    pub fn replan(&mut self, t: f64, path: &PlannedPath, theta: Vector2<f64>, theta_dot: Vector2<f64>, q: Vector2<f64>, q_dot: Vector2<f64>) {
+        let (Some(r), Some(old)) = (self.cfg.replan, &self.law) else { return };
+        // A vertex stop is kept for its full length once begun.
+        let at_vertex = match path {
+            PlannedPath::Polyline(p) => p.knots().iter().any(|k| (k - self.l).abs() < 1e-9),
+            _ => false,
+        };
+        let hold = if at_vertex { (r.settings.vertex_dwell - (t - self.still_since)).max(0.0) } else { 0.0 };
+        let start = PlanStart { l: self.l, theta, theta_dot, q, q_dot, r: path.position(self.l), hold };
+        let law = TimeLaw::plan_from(path, &r.settings, r.dt, r.tail, &start, Some(&old.remaining_dwells(self.nu)));
+        if std::env::var("CS_DEBUG").is_ok() {
+            let old_rem = old.remaining_dwells(self.nu);
+            eprintln!("t {t:.3} l {:.3} behind {:.3} old-left {:.3} new-left {:.3} hold {hold:.3} ratio {:.2e} old {:?} new {:?}", self.l, (t - self.planned_at) - self.nu, old.duration() - self.nu, law.duration(), law.residual_ratio, old_rem.iter().map(|d| (format!("{:.3}", d.0), format!("{:.3}", d.1))).collect::<Vec<_>>(), law.dwells().iter().map(|d| (format!("{:.3}", d.0), format!("{:.3}", d.1))).collect::<Vec<_>>());
+        }
+        self.law = Some(law);
+        self.nu = 0.0;
+        self.planned_at = t;
+    }
+
     /// One control step ending at time `t`, with the swing (estimate) `theta`.
     pub fn step(&mut self, t: f64, dt: f64, theta: Vector2<f64>, path: &PlannedPath) -> DrcOutput {
         let l_end = path.end();
         let lim = self.cfg.drc.limits;
         let law = |beta: Vector2<f64>| -(beta.transpose() * self.cfg.drc.gains * theta)[0] / (beta.norm_squared() + self.cfg.drc.lambda);
         let (beta, limited);
-        if !self.ended {
+        if let (false, true) = (self.ended, self.nu < 0.0 && self.law.is_some()) {
+            // Before the motion starts the reference waits at the start.
+            self.nu += dt;
+            self.l = self.nu.min(0.0);
+            (beta, limited) = (Vector2::zeros(), false);
+            self.tau_dot = 0.0;
+        } else if let (false, Some(law)) = (self.ended, &self.law) {
+            // ν̇ = 1 − τ̇ with eq. (13) on the planned velocity dq/dν = β(l) dl/dν, acting on the
+            // swing the plan did not predict.
+            beta = path.beta(self.l) * law.speed_at(self.nu);
+            let theta_dev = shrink(theta - law.theta_at(self.nu), self.cfg.deadband);
+            let tau_dot = -(beta.transpose() * self.cfg.drc.gains * theta_dev)[0] / (beta.norm_squared() + self.cfg.drc.lambda);
+            let want = 1.0 - tau_dot;
+            let mut nu_dot = want.clamp(lim.ldot_min, lim.ldot_max);
+            if let Some(a) = lim.tau_ddot_max {
+                let prev = 1.0 - self.tau_dot;
+                nu_dot = nu_dot.clamp(prev - a * dt, prev + a * dt);
+            }
+            limited = nu_dot != want;
+            self.tau_dot = 1.0 - nu_dot;
+            self.nu += nu_dot * dt;
+            let l = law.l_at(self.nu);
+            if l != self.l {
+                self.still_since = t;
+            }
+            self.l = l;
+            if self.nu >= law.duration() {
+                self.l = l_end;
+                self.ended = true;
+            }
+        } else if !self.ended {
             beta = path.beta(self.l);
             let sigma = self.sigma(self.l, l_end);
             let want = sigma - law(beta);
@@ -187,12 +311,49 @@ pub struct DrcPlusLoop {
     pub controller: DrcPlus,
     /// The swing estimator.
     pub estimator: crate::estimator::SwingEstimator,
+    /// Online frequency identification (with a planned law only).
+    pub identify: Option<(Identify, crate::identify::FrequencyIdentifier)>,
+    /// When identification last ran (s).
+    pub identified_at: f64,
 }
 
 impl DrcPlusLoop {
     /// A camera sample captured at `t_capture` (s); samples not newer than the last are ignored.
     pub fn observe(&mut self, t_capture: f64, theta: Vector2<f64>) {
         self.estimator.update(t_capture, theta);
+        if let Some((_, id)) = &mut self.identify {
+            id.sample(t_capture, theta);
+        }
+    }
+
+    /// Run the identifier if due; on a new estimate, follow it (belief, gains, estimator)
+    /// and replan. Returns the estimate adopted, if any.
+    fn identify(&mut self, t: f64, path: &PlannedPath) -> Option<crate::identify::FrequencyEstimate> {
+        let (cfg, id) = self.identify.as_ref()?;
+        if t - self.identified_at < cfg.period - 1e-9 || !self.controller.replannable() {
+            return None;
+        }
+        self.identified_at = t;
+        let est = id.estimate(cfg.band.0, cfg.band.1).filter(|e| e.omega_std <= cfg.max_std * e.omega)?;
+        let settings = self.controller.cfg.replan?.settings;
+        let now = (settings.g / settings.cable_length).sqrt();
+        if (est.omega / now - 1.0).abs() <= cfg.threshold || (est.omega - now).abs() <= 3.0 * est.omega_std {
+            return None;
+        }
+        let h = settings.g / (est.omega * est.omega);
+        if std::env::var("CS_DEBUG").is_ok() {
+            eprintln!("t {t:.3} identified omega {:.4} (h {h:.4}) from {:.4}: {est:?}", est.omega, now);
+        }
+        if let Some(xi) = cfg.xi {
+            self.controller.set_gains(crate::drc::DrcConfig::from_damping(xi, h, settings.g, cfg.lambda).gains);
+        }
+        self.estimator.set_cable_length(h);
+        if let Some(r) = &mut self.controller.cfg.replan {
+            r.settings.cable_length = h;
+        }
+        let (q, q_dot) = self.estimator.platform();
+        self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot);
+        Some(est)
     }
 
     /// The cable length changed (hoisting): new gains, and the estimator's model follows.
@@ -203,15 +364,27 @@ impl DrcPlusLoop {
 
     /// One control step ending at `t`, acting on the estimated current swing.
     pub fn step(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
+        if self.identify(t, path).is_none() && self.controller.replan_due(t) {
+            let (q, q_dot) = self.estimator.platform();
+            self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot);
+        }
         let out = self.controller.step(t, dt, self.estimator.theta(), path);
-        self.estimator.predict(dt, out.q_ref);
+        let t_est = self.estimator.time();
+        let accel = self.estimator.predict(dt, out.q_ref);
+        if let Some((_, id)) = &mut self.identify {
+            id.input(t_est, dt, accel);
+        }
         out
     }
 
     /// One step without usable swing data: the reference holds its point on the path.
     pub fn hold(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
         let out = self.controller.hold(t, path);
-        self.estimator.predict(dt, out.q_ref);
+        let t_est = self.estimator.time();
+        let accel = self.estimator.predict(dt, out.q_ref);
+        if let Some((_, id)) = &mut self.identify {
+            id.input(t_est, dt, accel);
+        }
         out
     }
 }

@@ -146,7 +146,18 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // segment next to it starts or stops in steps at their vertex.
         vertices: Vec::new(),
         slow_segments: Vec::new(),
+        law: None,
+        replan: None,
+        deadband: std::env::var("CS_DB").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0),
     };
+    if std::env::var("CS_LAW").is_ok() && sc.hoist.is_none() {
+        let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+        let settings = crate::timelaw::LawSettings { cable_length: sc.model_cable_length(), g: sc.plant.g, omega: sc.plant.omega, swing_weight: env("CS_W", 0.1), vertex_dwell: env("CS_VD", 0.1), approach_speed: env("CS_AS", 1.0 / 3.0), robustness: env("CS_ROB", 0.0) };
+        let tail = sc.residual_window + 2.0;
+        cfg.law = Some(crate::timelaw::TimeLaw::plan(&sc.path, &settings, sc.dt, tail));
+        let period = env("CS_RP", f64::INFINITY);
+        cfg.replan = Some(crate::plus::Replan { settings, period, after_delay: env("CS_AD", 0.25), tail, dt: sc.dt });
+    }
     if let (crate::path::PlannedPath::Polyline(p), true) = (&sc.path, sc.controller.plus_vertices) {
         let k = p.knots();
         let need = Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping).duration();
@@ -179,7 +190,18 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         t_start,
         sc.path.start(),
     );
-    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est })
+    let identify = (std::env::var("CS_ID").is_ok() && cfg.law.is_some()).then(|| {
+        let id = crate::plus::Identify {
+            band: (wn * 0.75, wn * 1.3),
+            period: 0.1,
+            max_std: std::env::var("CS_MS").ok().and_then(|v| v.parse().ok()).unwrap_or(0.01),
+            threshold: 0.02,
+            xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),
+            lambda: sc.controller.lambda,
+        };
+        (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, std::env::var("CS_WIN").ok().and_then(|v| v.parse().ok()).unwrap_or(3.0)))
+    });
+    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY })
 }
 
 enum Outer {

@@ -1,0 +1,558 @@
+//! A planned time law along the path that leaves no swing at the end.
+//!
+//! The platform starts and ends at rest. For the linear pendulum of eq. (5), the swing left
+//! after the motion is then proportional to the Fourier transform of the platform velocity
+//! at the swing frequency ω, `V(ω) = ∫ v(t) e^{−iωt} dt`, one complex number per axis. With
+//! the reference on the path, `v = β(l) l̇`, and changing variables to the path parameter,
+//!
+//! `V(ω) = ∫₀ᴸ β(l) e^{−iω t(l)} dl`,
+//!
+//! where `t(l) = l + D(l)` is the time the reference passes `l` and `D(l) ≥ 0`, non-decreasing,
+//! is the delay added to the plan (the same τ as DRC's, fixed in advance). `D` only grows
+//! where the reference waits or slows, so every reference stays on the path. The planner
+//! looks for the smallest total delay `D(L)` with `V(ω) = 0` on both axes: four real
+//! equations. It places dwells on a grid of path parameters (a dwell spread over
+//! neighbouring points is a slow-down) and solves by proximal sequential quadratic steps: each
+//! step is the smallest change in the dwells that zeroes the linearised `V` while lowering
+//! their sum.
+//!
+//! Because the inner position loop is linear and the same on both axes, it scales `V(ω)` by a
+//! common factor, so the law cancels the swing of the real platform as well as of the
+//! reference. [`TimeLaw::nominal_swing`] records the swing the believed model predicts under
+//! the law: `drc-plus` feeds DRC the *deviation* from that prediction, so DRC only acts on what
+//! the plan did not foresee (model error, disturbances, an obstacle) and leaves the planned
+//! cancellation alone.
+
+use crate::path::PlannedPath;
+use nalgebra::{DMatrix, DVector, Vector2, Vector4};
+
+/// Path-parameter step (s) of the fine grid on which `V(ω)` is summed.
+const FINE_DL: f64 = 0.005;
+/// Weight μ of `|V|²/2` (V scaled by the path length) when `V = 0` cannot be met: the
+/// steps then minimise it by least squares instead of diverging. At this weight an
+/// unreachable remainder costs more than any dwell once `|V| ≳ 1e-5`.
+const SOFTNESS: f64 = 1e5;
+/// Spacing (s of path parameter) of the waits that slow the final approach.
+const APPROACH_DL: f64 = 0.005;
+/// The final approach lasts this many inner-loop time constants `1/ω_c`.
+const APPROACH_TIME_CONSTANTS: f64 = 4.0;
+/// Path-parameter spacing (s) of the points where the law may dwell.
+const DWELL_DL: f64 = 0.025;
+
+/// What the planner trades and assumes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawSettings {
+    /// Believed cable length h (m): the law cancels the swing at ω = √(g/h).
+    pub cable_length: f64,
+    /// Gravity (m/s²).
+    pub g: f64,
+    /// Inner position-loop bandwidth (rad/s), `q̈ = ω²(r − q) − 2ω q̇`.
+    pub omega: f64,
+    /// Seconds of added travel worth one deg² of mean-square swing envelope during the
+    /// motion: 0 plans the fastest law that leaves no swing at the end; larger values
+    /// spend time to keep the swing small on the way as well.
+    pub swing_weight: f64,
+    /// Shortest stop (s) at each polyline vertex: the inner loop settles onto the vertex
+    /// before the platform turns, so the corner is not cut.
+    pub vertex_dwell: f64,
+    /// Speed (fraction of the plan's) of the final approach to `L`; 1 arrives at full speed.
+    pub approach_speed: f64,
+    /// Relative frequency band `r` to cancel over: 0 cancels at ω alone; `r > 0` cancels at
+    /// ω(1 − r) and ω(1 + r) instead, so a cable-length error (h × (1 ± 2r), roughly) leaves
+    /// little swing, for a longer law.
+    pub robustness: f64,
+}
+
+impl LawSettings {
+    fn wn(&self) -> f64 {
+        (self.g / self.cable_length).sqrt()
+    }
+}
+
+/// Where a (re)plan starts: the path parameter, the swing and the platform as the
+/// estimator sees them, and the reference being sent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanStart {
+    /// Path parameter of the reference now (s).
+    pub l: f64,
+    /// Swing θ (rad) and its rate (rad/s).
+    pub theta: Vector2<f64>,
+    /// Swing rate (rad/s).
+    pub theta_dot: Vector2<f64>,
+    /// Platform position (m) and velocity (m/s).
+    pub q: Vector2<f64>,
+    /// Platform velocity (m/s).
+    pub q_dot: Vector2<f64>,
+    /// Reference now (m).
+    pub r: Vector2<f64>,
+    /// Least time (s) the reference must still wait at `l` (the rest of a vertex stop).
+    pub hold: f64,
+}
+
+impl PlanStart {
+    /// At rest at the start of `path`.
+    pub fn at_rest(path: &PlannedPath) -> Self {
+        let q = path.start();
+        Self { l: 0.0, theta: Vector2::zeros(), theta_dot: Vector2::zeros(), q, q_dot: Vector2::zeros(), r: q, hold: 0.0 }
+    }
+
+    /// The swing the rest of the motion must cancel, as the running sum it amounts to, per
+    /// axis (re, im): `P = −hθ + i(hθ̇ + q̇)/ω` is the free swing (θ = −Re(e^{iωt}P)/h), and the
+    /// inner loop turns the reference's future sum `S` into `H(iω)(S + r − q) + iω q̇/(iω + ω_c)²`
+    /// for the platform, `H = ω_c²/(iω + ω_c)²`. Zero swing after the motion needs
+    /// `S = −[(r − q) + (P + iω q̇/(iω + ω_c)²)/H]`, i.e. the planner cancels the bracket.
+    fn equivalent_sum(&self, s: &LawSettings) -> Vector4<f64> {
+        let (w, wc, h) = (s.wn(), s.omega, s.cable_length);
+        let c = |re: f64, im: f64| nalgebra::Complex::new(re, im);
+        let d = c(wc, w) * c(wc, w);
+        let hh = c(wc * wc, 0.0) / d;
+        let mut out = Vector4::zeros();
+        for a in 0..2 {
+            let p = c(-h * self.theta[a], (h * self.theta_dot[a] + self.q_dot[a]) / w);
+            let lag = c(0.0, w) * self.q_dot[a] / d;
+            let z = c(self.r[a] - self.q[a], 0.0) + (p + lag) / hh;
+            out[2 * a] = z.re;
+            out[2 * a + 1] = z.im;
+        }
+        out
+    }
+}
+
+/// A time law `l(ν)` on a clock `ν` (s from the start of the law), sampled every `dt`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeLaw {
+    dt: f64,
+    /// `l` at `ν = k dt`; the last entry is `L`.
+    l: Vec<f64>,
+    /// Swing the believed model predicts at `ν = k dt` (rad), for `k` up to `theta.len()`.
+    theta: Vec<Vector2<f64>>,
+    /// Dwells: `(l, seconds)`, sorted by `l`.
+    dwells: Vec<(f64, f64)>,
+    /// `|V(ω)|` left, relative to the path length (0: the model's swing is cancelled).
+    pub residual_ratio: f64,
+}
+
+impl TimeLaw {
+    /// Plan the law for the whole of `path`, from rest (see [`LawSettings`]), sampled every
+    /// `dt` (s), with its nominal swing recorded for `tail` s past the end.
+    pub fn plan(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64) -> Self {
+        Self::plan_from(path, settings, dt, tail, &PlanStart::at_rest(path), None)
+    }
+
+    /// Plan the rest of `path` from `start`. `warm`: the dwells of the law being replaced,
+    /// tried first (a replan then costs one solve instead of nine).
+    pub fn plan_from(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<&[(f64, f64)]>) -> Self {
+        let wn = settings.wn();
+        let l0 = start.l.clamp(0.0, path.end());
+        let cells = Cells::new(path, l0);
+        // Dwell candidates: now, the grid after now, and the vertices after now.
+        let mut candidates: Vec<(f64, f64)> = vec![(l0, start.hold.max(0.0))];
+        candidates.extend(
+            (1..)
+                .map(|j| (j as f64 * DWELL_DL, 0.0))
+                .skip_while(|p| p.0 <= l0 + 1e-9)
+                .take_while(|p| p.0 < path.end() - 0.5 * DWELL_DL),
+        );
+        if let PlannedPath::Polyline(p) = path {
+            let k = p.knots();
+            candidates.extend(k[1..k.len() - 1].iter().filter(|v| **v > l0 + 1e-9).map(|v| (*v, settings.vertex_dwell.max(0.0))));
+        }
+        // The final approach at reduced speed: the platform lags the reference by 2v/ω_c,
+        // and arriving at full speed would leave that lag as swing when l reaches L. Short
+        // fixed waits every APPROACH_DL make the approach last APPROACH_TIME_CONSTANTS / ω_c.
+        if settings.approach_speed > 0.0 && settings.approach_speed < 1.0 {
+            let time = APPROACH_TIME_CONSTANTS / settings.omega;
+            let len = time * settings.approach_speed;
+            let from = path.end() - len;
+            candidates.retain(|c| c.0 < from || c.0 == l0);
+            let n = (len / APPROACH_DL).ceil().max(1.0) as usize;
+            let wait = (time - len) / n as f64;
+            candidates.extend((0..n).map(|i| (from + len * i as f64 / n as f64, wait)).filter(|c| c.0 > l0 + 1e-9));
+        }
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (at, lower): (Vec<f64>, Vec<f64>) = candidates.into_iter().unzip();
+        let at_freq = |f: f64| {
+            // The same start seen by a pendulum f times as fast (cable length h/f²).
+            let s = LawSettings { cable_length: settings.cable_length / (f * f), ..*settings };
+            (wn * f, start.equivalent_sum(&s) / cells.scale)
+        };
+        let robust = if settings.robustness > 0.0 { vec![at_freq(1.0 - settings.robustness), at_freq(1.0 + settings.robustness)] } else { Vec::new() };
+        // The envelope |P| · scale / h is the swing amplitude (rad); the weight is per deg².
+        let weight = settings.swing_weight * (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
+        let problem = Problem { cells: &cells, at: &at, lower: &lower, nominal: at_freq(1.0), robust, weight };
+        let warm_start: Option<Vec<f64>> = warm.map(|w| {
+            // Each old dwell goes to the nearest candidate at or after it.
+            let mut d = lower.clone();
+            for (p, secs) in w.iter().filter(|(p, _)| *p >= l0 - 1e-9) {
+                if let Some(j) = at.iter().position(|a| *a >= p - 1e-9) {
+                    d[j] = d[j].max(*secs);
+                }
+            }
+            d
+        });
+        let mut best: Option<(f64, Vec<f64>, f64)> = None;
+        let consider = |best: &mut Option<(f64, Vec<f64>, f64)>, dwell: Vec<f64>| {
+            let ev = problem.evaluate(&dwell);
+            let ratio = ev.v.norm();
+            let cost: f64 = dwell.iter().sum::<f64>() + weight * ev.envelope;
+            let better = match best {
+                None => true,
+                Some((c, _, r)) => (ratio < 1e-4 && (*r >= 1e-4 || cost < *c)) || (*r >= 1e-4 && ratio < *r),
+            };
+            if better {
+                *best = Some((cost, dwell, ratio));
+            }
+        };
+        if let Some(w) = warm_start {
+            consider(&mut best, problem.solve(w, 0.05, 300));
+        }
+        if best.as_ref().is_none_or(|b| b.2 >= 1e-4) {
+            for start in [0.002, 0.005, 0.01] {
+                for rho in [0.02, 0.05, 0.1] {
+                    consider(&mut best, problem.solve(lower.iter().map(|lo| lo + start).collect(), rho, 600));
+                }
+            }
+        }
+        let (_, dwell, ratio) = best.unwrap_or_else(|| (0.0, lower.clone(), 1.0));
+        let dwells: Vec<(f64, f64)> = at.iter().zip(&dwell).filter(|(_, d)| **d > 1e-6).map(|(p, d)| (*p, *d)).collect();
+        Self::from_dwells(l0, path.end(), dwells, dt, ratio).nominal_swing(path, settings, start, tail)
+    }
+
+    /// The law that runs from `l0` to `l_end` at full speed with the given dwells `(l, s)`.
+    pub fn from_dwells(l0: f64, l_end: f64, mut dwells: Vec<(f64, f64)>, dt: f64, residual_ratio: f64) -> Self {
+        dwells.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let total: f64 = dwells.iter().map(|d| d.1).sum();
+        let n = ((l_end - l0 + total) / dt).ceil().max(0.0) as usize;
+        let l = (0..=n)
+            .map(|k| {
+                let nu = k as f64 * dt;
+                // Walk the dwells: before each one l runs with ν, during it l waits.
+                let mut shift = 0.0;
+                for (p, d) in &dwells {
+                    if l0 + nu - shift <= *p {
+                        break;
+                    }
+                    if l0 + nu - shift < p + d {
+                        return *p;
+                    }
+                    shift += d;
+                }
+                (l0 + nu - shift).min(l_end)
+            })
+            .collect();
+        Self { dt, l, theta: Vec::new(), dwells, residual_ratio }
+    }
+
+    /// Clock time (s) at which the law reaches `L`.
+    pub fn duration(&self) -> f64 {
+        (self.l.len() - 1) as f64 * self.dt
+    }
+
+    /// Total delay the law adds (s).
+    pub fn added_delay(&self) -> f64 {
+        self.dwells.iter().map(|d| d.1).sum()
+    }
+
+    /// The dwells still ahead at clock time `ν`: the rest of one in progress, and the later ones.
+    pub fn remaining_dwells(&self, nu: f64) -> Vec<(f64, f64)> {
+        let l_now = self.l_at(nu);
+        let (k, _) = self.index(nu);
+        let mut out = Vec::new();
+        if self.speed_at(nu) == 0.0 && k + 1 < self.l.len() {
+            let left = self.l[k..].iter().take_while(|l| **l == l_now).count();
+            out.push((l_now, (left as f64 * self.dt - (nu - k as f64 * self.dt)).max(0.0)));
+        }
+        out.extend(self.dwells.iter().filter(|d| d.0 > l_now + 1e-12).copied());
+        out
+    }
+
+    /// The dwells `(l, seconds)`.
+    pub fn dwells(&self) -> &[(f64, f64)] {
+        &self.dwells
+    }
+
+    fn index(&self, nu: f64) -> (usize, f64) {
+        let x = (nu / self.dt).max(0.0);
+        let k = x.floor() as usize;
+        (k, x - k as f64)
+    }
+
+    /// `l(ν)`; `L` after the end.
+    pub fn l_at(&self, nu: f64) -> f64 {
+        let (k, f) = self.index(nu);
+        match (self.l.get(k), self.l.get(k + 1)) {
+            (Some(a), Some(b)) => a + (b - a) * f,
+            _ => self.l[self.l.len() - 1],
+        }
+    }
+
+    /// `dl/dν` ∈ [0, 1]; 0 after the end.
+    pub fn speed_at(&self, nu: f64) -> f64 {
+        let (k, _) = self.index(nu);
+        match (self.l.get(k), self.l.get(k + 1)) {
+            (Some(a), Some(b)) => (b - a) / self.dt,
+            _ => 0.0,
+        }
+    }
+
+    /// Record the swing the believed linear model predicts under the law from `start`, for
+    /// `tail` s past its end (semi-implicit Euler at the law's step).
+    fn nominal_swing(mut self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, tail: f64) -> Self {
+        let n = self.l.len() + (tail / self.dt).ceil() as usize;
+        let (mut q, mut q_dot) = (start.q, start.q_dot);
+        let (mut th, mut th_dot) = (start.theta, start.theta_dot);
+        let (dt, w) = (self.dt, s.omega);
+        self.theta = Vec::with_capacity(n);
+        for k in 0..n {
+            self.theta.push(th);
+            let r = path.position(self.l_at((k + 1) as f64 * dt));
+            let acc = w * w * (r - q) - 2.0 * w * q_dot;
+            q_dot += acc * dt;
+            q += q_dot * dt;
+            th_dot += (-(s.g / s.cable_length) * th - acc / s.cable_length) * dt;
+            th += th_dot * dt;
+        }
+        self
+    }
+
+    /// The predicted swing at clock time `ν` (rad); zero past what was recorded.
+    pub fn theta_at(&self, nu: f64) -> Vector2<f64> {
+        let (k, f) = self.index(nu);
+        match (self.theta.get(k), self.theta.get(k + 1)) {
+            (Some(a), Some(b)) => a + (b - a) * f,
+            _ => Vector2::zeros(),
+        }
+    }
+}
+
+/// The fine grid: displacement `b_k` of each cell and its midpoint.
+struct Cells {
+    l0: f64,
+    b: Vec<Vector2<f64>>,
+    mid: Vec<f64>,
+    scale: f64,
+}
+
+impl Cells {
+    /// Cells over `[l0, L]`; `mid` are path parameters, `scale` the whole path's length.
+    fn new(path: &PlannedPath, l0: f64) -> Self {
+        let len = (path.end() - l0).max(0.0);
+        let n = (len / FINE_DL).ceil().max(1.0) as usize;
+        let dl = len / n as f64;
+        let at = |k: usize| l0 + k as f64 * dl;
+        let b: Vec<Vector2<f64>> = (0..n).map(|k| path.position(at(k + 1)) - path.position(at(k))).collect();
+        let mid = (0..n).map(|k| l0 + (k as f64 + 0.5) * dl).collect();
+        let m = 512;
+        let scale = (0..m).map(|k| (path.position(path.end() * (k + 1) as f64 / m as f64) - path.position(path.end() * k as f64 / m as f64)).norm()).sum::<f64>().max(1e-12);
+        Self { l0, b, mid, scale }
+    }
+}
+
+/// What the solver needs at one set of dwells: `V(ω)` as (re x, im x, re y, im y), scaled by
+/// the path length; its Jacobian (one column per candidate); the swing envelope penalty
+/// `E = mean_k |P_k|²` of the running sums `P_k` (the envelope of the swing the law leaves
+/// at cell k is `|P_k| · scale / h`) and its gradient.
+struct Eval {
+    v: DVector<f64>,
+    jac: Vec<DVector<f64>>,
+    envelope: f64,
+    envelope_grad: Vec<f64>,
+}
+
+/// One frequency's sums: `V` (re x, im x, re y, im y), its Jacobian per candidate, and the
+/// envelope with its gradient.
+struct Sums {
+    v: Vector4<f64>,
+    jac: Vec<Vector4<f64>>,
+    envelope: f64,
+    envelope_grad: Vec<f64>,
+}
+
+/// One planning problem: cells, dwell candidates with their lower bounds, the envelope
+/// weight, and the frequencies with the sum `p0` the law must cancel besides its own at
+/// each (scaled by the path length). The envelope is taken at `nominal`; `V = 0` is asked at
+/// `nominal`, or, when `robust` is not empty, at each of those instead.
+struct Problem<'a> {
+    cells: &'a Cells,
+    at: &'a [f64],
+    lower: &'a [f64],
+    nominal: (f64, Vector4<f64>),
+    robust: Vec<(f64, Vector4<f64>)>,
+    weight: f64,
+}
+
+impl Problem<'_> {
+fn evaluate(&self, dwell: &[f64]) -> Eval {
+    let nominal = self.sums(self.nominal.0, self.nominal.1, dwell);
+    let parts: Vec<Sums> = self.robust.iter().map(|(w, p0)| self.sums(*w, *p0, dwell)).collect();
+    let parts = if parts.is_empty() { std::slice::from_ref(&nominal) } else { &parts[..] };
+    let rows = 4 * parts.len();
+    let v = DVector::from_iterator(rows, parts.iter().flat_map(|p| p.v.iter().copied()));
+    let jac = (0..dwell.len()).map(|j| DVector::from_iterator(rows, parts.iter().flat_map(|p| p.jac[j].iter().copied()))).collect();
+    Eval { v, jac, envelope: nominal.envelope, envelope_grad: nominal.envelope_grad }
+}
+
+fn sums(&self, wn: f64, p0: Vector4<f64>, dwell: &[f64]) -> Sums {
+    let (cells, candidates) = (self.cells, self.at);
+    let m = candidates.len();
+    let n = cells.b.len();
+    let mut terms = Vec::with_capacity(n);
+    let (mut j, mut shift) = (0usize, 0.0);
+    for (b, mid) in cells.b.iter().zip(&cells.mid) {
+        while j < m && candidates[j] <= *mid {
+            shift += dwell[j];
+            j += 1;
+        }
+        let (s, c) = (-wn * (mid - cells.l0 + shift)).sin_cos();
+        terms.push(Vector4::new(b.x * c, b.x * s, b.y * c, b.y * s) / cells.scale);
+    }
+    // Running sums P_k, and suffix sums of the terms and of P.
+    let mut partial = Vec::with_capacity(n);
+    let mut acc = p0;
+    for t in &terms {
+        acc += t;
+        partial.push(acc);
+    }
+    let v = acc;
+    // The swing also persists through a dwell: dwell j counts as δ_j / dl cells at the sum
+    // Q_j reached before it.
+    let dl = cells.mid.get(1).map_or(1.0, |m1| m1 - cells.mid[0]);
+    let before: Vec<Vector4<f64>> = {
+        let mut k = 0;
+        candidates
+            .iter()
+            .map(|c| {
+                while k < n && cells.mid[k] < *c {
+                    k += 1;
+                }
+                if k > 0 { partial[k - 1] } else { p0 }
+            })
+            .collect()
+    };
+    let weight_sum = n as f64 + dwell.iter().sum::<f64>() / dl;
+    let envelope = (partial.iter().map(|p| p.norm_squared()).sum::<f64>()
+        + before.iter().zip(dwell).map(|(q, d)| q.norm_squared() * d / dl).sum::<f64>())
+        / weight_sum;
+    // −iω z as a real pair: (re, im) → (ω im, −ω re).
+    let rot = |z: Vector4<f64>| Vector4::new(z[1], -z[0], z[3], -z[2]) * wn;
+    let mut jac = vec![Vector4::zeros(); m];
+    let mut envelope_grad = vec![0.0; m];
+    let (mut suffix_t, mut suffix_p) = (Vector4::zeros(), Vector4::zeros());
+    let mut k = n;
+    for jj in (0..m).rev() {
+        while k > 0 && cells.mid[k - 1] >= candidates[jj] {
+            k -= 1;
+            suffix_t += terms[k];
+            suffix_p += partial[k];
+        }
+        jac[jj] = rot(suffix_t);
+        // dP_i/dδ_j = −iω (P_i − Q_j) for every sum after dwell j: d Σ|P_i|²/dδ_j =
+        // 2 Q_j · rot(Σ_i P_i). The mean's denominator grows by 1/dl.
+        let q = before[jj];
+        envelope_grad[jj] = (2.0 * q.dot(&rot(suffix_p)) + q.norm_squared() / dl - envelope / dl) / weight_sum;
+        suffix_p += before[jj] * dwell[jj] / dl;
+    }
+    Sums { v, jac, envelope, envelope_grad }
+}
+
+/// Proximal SQP. Each step minimises `cᵀΔ + |Δ|² / (2ρ)` subject to `V + J Δ = 0` over the
+/// dwells not held at their lower bounds, with `c = 1 + w ∇E` the linearised cost, then projects onto
+/// `δ ≥ lower`. Steps are cut to at most `MAX_STEP` seconds in total, where the phase
+/// `ω D` is still close to linear. Returns the dwells and `|V|`.
+fn solve(&self, mut dwell: Vec<f64>, rho: f64, iterations: usize) -> Vec<f64> {
+    const MAX_STEP: f64 = 0.05;
+    let (lower, weight) = (self.lower, self.weight);
+    let m = dwell.len();
+    for _ in 0..iterations {
+        let ev = self.evaluate(&dwell);
+        let cost: Vec<f64> = ev.envelope_grad.iter().map(|g| 1.0 + weight * g).collect();
+        let mut free = vec![true; m];
+        let mut step = vec![0.0; m];
+        for _pass in 0..8 {
+            let rows = ev.v.len();
+            let mut jjt = DMatrix::zeros(rows, rows);
+            let mut jc = DVector::zeros(rows);
+            for j in (0..m).filter(|&j| free[j]) {
+                jjt += &ev.jac[j] * ev.jac[j].transpose();
+                jc += &ev.jac[j] * cost[j];
+            }
+            // Δ_j = −ρ (c_j + J_jᵀ ν), with ν from (ρ J_F J_Fᵀ + I/μ) ν = V − ρ J_F c_F: the
+            // step of cᵀΔ + |Δ|²/2ρ + μ|V + JΔ|²/2.
+            let Some(inv) = (jjt * rho + DMatrix::identity(rows, rows) / SOFTNESS).try_inverse() else { break };
+            let nu = inv * (&ev.v - jc * rho);
+            let mut changed = false;
+            for j in 0..m {
+                step[j] = if free[j] { -rho * (cost[j] + ev.jac[j].dot(&nu)) } else { 0.0 };
+                // A dwell at its lower bound that would go below stays there.
+                if free[j] && dwell[j] <= lower[j] && step[j] < 0.0 {
+                    free[j] = false;
+                    step[j] = 0.0;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let size: f64 = step.iter().map(|s| s.abs()).sum();
+        let scale = if size > MAX_STEP { MAX_STEP / size } else { 1.0 };
+        for j in 0..m {
+            dwell[j] = (dwell[j] + scale * step[j]).max(lower[j]);
+        }
+        if size < 1e-7 {
+            break;
+        }
+    }
+    dwell
+}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::{FigureEight, Polyline};
+
+    fn settings(h: f64) -> LawSettings {
+        LawSettings { cable_length: h, g: 9.81, omega: 40.0, swing_weight: 0.1, vertex_dwell: 0.1, approach_speed: 1.0 / 3.0, robustness: 0.0 }
+    }
+
+    /// Integrate the believed model under `law` to clock time `nu`; returns the start a
+    /// replan would see there.
+    fn state_at(law: &TimeLaw, path: &PlannedPath, s: &LawSettings, nu: f64) -> PlanStart {
+        let dt = law.dt;
+        let (mut q, mut q_dot) = (path.start(), Vector2::zeros());
+        let (mut th, mut th_dot) = (Vector2::zeros(), Vector2::<f64>::zeros());
+        let n = (nu / dt).round() as usize;
+        let mut r = q;
+        for k in 0..n {
+            r = path.position(law.l_at((k + 1) as f64 * dt));
+            let acc = s.omega * s.omega * (r - q) - 2.0 * s.omega * q_dot;
+            q_dot += acc * dt;
+            q += q_dot * dt;
+            th_dot += (-(s.g / s.cable_length) * th - acc / s.cable_length) * dt;
+            th += th_dot * dt;
+        }
+        PlanStart { l: law.l_at(n as f64 * dt), theta: th, theta_dot: th_dot, q, q_dot, r, hold: 0.0 }
+    }
+
+    #[test]
+    fn explore() {
+        for h in [0.76, 0.95, 1.14] {
+            for path in [PlannedPath::Polyline(Polyline::test1()), PlannedPath::FigureEight(FigureEight::test2())] {
+                let s = settings(h);
+                let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
+                eprintln!("h {h} L {:.3} added {:.3} ratio {:.1e} dwells {:?}", path.end(), law.added_delay(), law.residual_ratio, law.dwells());
+                for nu in [0.3, 1.05, 1.1, 1.15, 1.19, 1.25, 1.35, 1.7] {
+                    let st = state_at(&law, &path, &s, nu);
+                    let cells = Cells::new(&path, st.l.max(0.0));
+                    let rem = law.remaining_dwells(nu);
+                    let (at, d): (Vec<f64>, Vec<f64>) = rem.iter().copied().unzip();
+                    let lower = vec![0.0; at.len()];
+                    let p0 = st.equivalent_sum(&s) / cells.scale;
+                    let pr = Problem { cells: &cells, at: &at, lower: &lower, nominal: (s.wn(), p0), robust: Vec::new(), weight: 0.0 };
+                    eprintln!("   nu {nu}: l {:.3} |V| {:.2e} |p0| {:.2e}", st.l, pr.evaluate(&d).v.norm(), p0.norm());
+                }
+            }
+        }
+    }
+}
