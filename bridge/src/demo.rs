@@ -78,7 +78,7 @@ fn merge(sc: &Scenario, controller: Controller, p: &PipelineReport, r: &RobotSim
         });
     }
     let metrics = metrics_of(sc, &samples, 0.0);
-    Run { scenario: sc.name.clone(), controller, samples, metrics, gains: None }
+    Run { scenario: sc.name.clone(), controller, samples, metrics, gains: None, plus_events: Vec::new() }
 }
 
 /// The `demo --json` object: the `simulate --json` keys plus the pipeline's figures.

@@ -344,6 +344,18 @@ fn run_simulate(a: SimulateArgs) -> Result<()> {
         }
     } else {
         write!(out, "{}", report::comparison_table(&runs))?;
+        // What drc-plus found out on its own, on stderr so that the table stays the table.
+        for r in &runs {
+            for e in &r.plus_events {
+                if let craneswing_control::plus::PlusEvent::Identified { t, omega, omega_std, cable_length } = e {
+                    eprintln!(
+                        "{}: swing frequency identified at t = {t:.2} s: ω = {omega:.3} ± {omega_std:.3} rad/s, cable length {cable_length:.3} m (believed {:.3} m)",
+                        r.controller.name(),
+                        sc.model_cable_length()
+                    );
+                }
+            }
+        }
     }
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -220,10 +220,6 @@ impl DrcPlus {
         let hold = if at_vertex { (r.settings.vertex_dwell - (t - self.still_since)).max(0.0) } else { 0.0 };
         let start = PlanStart { l: self.l, theta, theta_dot, q, q_dot, r: path.position(self.l), hold };
         let law = TimeLaw::plan_from(path, &r.settings, r.dt, r.tail, &start, Some(&old.remaining_dwells(self.nu)));
-        if std::env::var("CS_DEBUG").is_ok() {
-            let old_rem = old.remaining_dwells(self.nu);
-            eprintln!("t {t:.3} l {:.3} behind {:.3} old-left {:.3} new-left {:.3} hold {hold:.3} ratio {:.2e} old {:?} new {:?}", self.l, (t - self.planned_at) - self.nu, old.duration() - self.nu, law.duration(), law.residual_ratio, old_rem.iter().map(|d| (format!("{:.3}", d.0), format!("{:.3}", d.1))).collect::<Vec<_>>(), law.dwells().iter().map(|d| (format!("{:.3}", d.0), format!("{:.3}", d.1))).collect::<Vec<_>>());
-        }
         self.law = Some(law);
         self.nu = 0.0;
         self.planned_at = t;
@@ -315,6 +311,33 @@ pub struct DrcPlusLoop {
     pub identify: Option<(Identify, crate::identify::FrequencyIdentifier)>,
     /// When identification last ran (s).
     pub identified_at: f64,
+    /// What the loop decided on its own, in order.
+    pub events: Vec<PlusEvent>,
+}
+
+/// A decision of the `drc-plus` loop worth reporting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PlusEvent {
+    /// A new swing frequency was adopted.
+    Identified {
+        /// When (s).
+        t: f64,
+        /// The estimate (rad/s) and its standard deviation.
+        omega: f64,
+        /// Standard deviation of `omega` (rad/s).
+        omega_std: f64,
+        /// The cable length it amounts to (m).
+        cable_length: f64,
+    },
+    /// The law was replanned from the estimated state.
+    Replanned {
+        /// When (s).
+        t: f64,
+        /// Path parameter then (s).
+        l: f64,
+        /// Added delay of the new law from then on (s).
+        added_delay: f64,
+    },
 }
 
 impl DrcPlusLoop {
@@ -324,6 +347,13 @@ impl DrcPlusLoop {
         if let Some((_, id)) = &mut self.identify {
             id.sample(t_capture, theta);
         }
+    }
+
+    fn replan(&mut self, t: f64, path: &PlannedPath) {
+        let (q, q_dot) = self.estimator.platform();
+        self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot);
+        let added_delay = self.controller.law.as_ref().map_or(0.0, |l| l.added_delay());
+        self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay });
     }
 
     /// Run the identifier if due; on a new estimate, follow it (belief, gains, estimator)
@@ -341,9 +371,6 @@ impl DrcPlusLoop {
             return None;
         }
         let h = settings.g / (est.omega * est.omega);
-        if std::env::var("CS_DEBUG").is_ok() {
-            eprintln!("t {t:.3} identified omega {:.4} (h {h:.4}) from {:.4}: {est:?}", est.omega, now);
-        }
         if let Some(xi) = cfg.xi {
             self.controller.set_gains(crate::drc::DrcConfig::from_damping(xi, h, settings.g, cfg.lambda).gains);
         }
@@ -351,8 +378,8 @@ impl DrcPlusLoop {
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
         }
-        let (q, q_dot) = self.estimator.platform();
-        self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot);
+        self.events.push(PlusEvent::Identified { t, omega: est.omega, omega_std: est.omega_std, cable_length: h });
+        self.replan(t, path);
         Some(est)
     }
 
@@ -365,8 +392,7 @@ impl DrcPlusLoop {
     /// One control step ending at `t`, acting on the estimated current swing.
     pub fn step(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
         if self.identify(t, path).is_none() && self.controller.replan_due(t) {
-            let (q, q_dot) = self.estimator.platform();
-            self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot);
+            self.replan(t, path);
         }
         let out = self.controller.step(t, dt, self.estimator.theta(), path);
         let t_est = self.estimator.time();

@@ -35,6 +35,27 @@ pub struct ControllerParams {
     /// `drc-plus` runs segments too short for the steps at the speed that makes them last
     /// one swing period (cancels their swing, costs time). Off by default.
     pub plus_slow_segments: bool,
+    /// `drc-plus` time law: planned (default; see `timelaw`) or the shaped σ(l) of `plus`.
+    pub plus_time_law: PlusTimeLaw,
+    /// Planned law: seconds of travel worth one deg² of mean-square swing envelope.
+    pub plus_swing_weight: f64,
+    /// Planned law: stop at each polyline vertex (s); `None`: the inner loop's lag time 2/ω.
+    pub plus_vertex_dwell: Option<f64>,
+    /// Planned law: speed of the final approach, as a fraction of the plan's.
+    pub plus_approach_speed: f64,
+    /// Planned law: relative frequency band to cancel over (0: at ω only).
+    pub plus_robustness: f64,
+    /// Planned law: identify the swing frequency online and replan when it differs.
+    pub plus_identify: bool,
+}
+
+/// The time law `drc-plus` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlusTimeLaw {
+    /// Dwells planned to cancel the swing at the end ([`crate::timelaw`]).
+    Planned,
+    /// σ(l) in the steps of an impulse shaper ([`crate::plus`]).
+    Shaped,
 }
 
 /// Everything one simulation needs.
@@ -90,6 +111,12 @@ impl Scenario {
                 plus_shaper: crate::shaper::ShaperKind::Zv,
                 plus_vertices: true,
                 plus_slow_segments: false,
+                plus_time_law: PlusTimeLaw::Planned,
+                plus_swing_weight: 0.1,
+                plus_vertex_dwell: None,
+                plus_approach_speed: 0.5,
+                plus_robustness: 0.0,
+                plus_identify: true,
             },
             barrier: None,
             start_time: 0.2,
@@ -250,6 +277,20 @@ impl Scenario {
         if !(0.0..1.0).contains(&c.shaper_damping) {
             return Err(invalid("controller.shaper_damping", "must be in [0, 1)"));
         }
+        if !(c.plus_swing_weight.is_finite() && c.plus_swing_weight >= 0.0) {
+            return Err(invalid("controller.plus_swing_weight", "must be ≥ 0 (s/deg²)"));
+        }
+        if let Some(d) = c.plus_vertex_dwell {
+            if !(d.is_finite() && (0.0..=10.0).contains(&d)) {
+                return Err(invalid("controller.plus_vertex_dwell", "must be in [0, 10] (s)"));
+            }
+        }
+        if !(c.plus_approach_speed > 0.0 && c.plus_approach_speed <= 1.0) {
+            return Err(invalid("controller.plus_approach_speed", "must be in (0, 1] (fraction of the plan's speed)"));
+        }
+        if !(0.0..0.5).contains(&c.plus_robustness) {
+            return Err(invalid("controller.plus_robustness", "must be in [0, 0.5)"));
+        }
         let cfg = crate::drc::DrcConfig { gains: c.gains.unwrap_or_else(Matrix2::identity), lambda: c.lambda, limits: c.limits };
         cfg.validate()?;
         if let Some(b) = &self.barrier {
@@ -342,6 +383,12 @@ struct ControllerFile {
     plus_shaper: Option<String>,
     plus_vertices: Option<bool>,
     plus_slow_segments: Option<bool>,
+    plus_time_law: Option<String>,
+    plus_swing_weight: Option<f64>,
+    plus_vertex_dwell: Option<f64>,
+    plus_approach_speed: Option<f64>,
+    plus_robustness: Option<f64>,
+    plus_identify: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -494,6 +541,20 @@ impl ScenarioFile {
         }
         if let Some(v) = c.plus_slow_segments {
             sc.controller.plus_slow_segments = v;
+        }
+        set(&mut sc.controller.plus_swing_weight, c.plus_swing_weight);
+        sc.controller.plus_vertex_dwell = c.plus_vertex_dwell.or(sc.controller.plus_vertex_dwell);
+        set(&mut sc.controller.plus_approach_speed, c.plus_approach_speed);
+        set(&mut sc.controller.plus_robustness, c.plus_robustness);
+        if let Some(v) = c.plus_identify {
+            sc.controller.plus_identify = v;
+        }
+        if let Some(k) = &c.plus_time_law {
+            sc.controller.plus_time_law = match k.as_str() {
+                "planned" => PlusTimeLaw::Planned,
+                "shaped" => PlusTimeLaw::Shaped,
+                o => return Err(invalid("controller.plus_time_law", format!("`{o}`: use planned or shaped"))),
+            };
         }
         if let Some(k) = &c.plus_shaper {
             sc.controller.plus_shaper = match k.as_str() {

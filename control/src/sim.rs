@@ -111,6 +111,8 @@ pub struct Run {
     pub metrics: Metrics,
     /// The DRC gains used, if DRC ran (m/s).
     pub gains: Option<Matrix2<f64>>,
+    /// What `drc-plus` decided on its own (identification, replans).
+    pub plus_events: Vec<crate::plus::PlusEvent>,
 }
 
 /// K for a scenario: explicit gains, else LQR, else eq. (17) with the controller's belief
@@ -130,6 +132,7 @@ pub fn scenario_gains(sc: &Scenario) -> Result<Matrix2<f64>> {
 /// clock starting at `t_start` (s).
 pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusLoop> {
     let k = scenario_gains(sc)?;
+    let meas_std = (sc.sensor.quantum.powi(2) / 12.0 + sc.sensor.noise_std.powi(2)).sqrt().max(1e-4);
     let wn = (sc.plant.g / sc.model_cable_length()).sqrt();
     // With hoisting, the stop is shaped for the cable length when the plan ends.
     let ratio = sc.model_cable_length() / sc.plant.cable_length;
@@ -148,60 +151,56 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         slow_segments: Vec::new(),
         law: None,
         replan: None,
-        deadband: std::env::var("CS_DB").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0),
+        deadband: 0.0,
     };
-    if std::env::var("CS_LAW").is_ok() && sc.hoist.is_none() {
-        let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-        let settings = crate::timelaw::LawSettings { cable_length: sc.model_cable_length(), g: sc.plant.g, omega: sc.plant.omega, swing_weight: env("CS_W", 0.1), vertex_dwell: env("CS_VD", 0.1), approach_speed: env("CS_AS", 1.0 / 3.0), robustness: env("CS_ROB", 0.0) };
+    // The planned law assumes a constant cable length; with hoisting the shaped law runs.
+    let planned = sc.controller.plus_time_law == crate::scenario::PlusTimeLaw::Planned && sc.hoist.is_none();
+    if planned {
+        let c = &sc.controller;
+        let settings = crate::timelaw::LawSettings {
+            cable_length: sc.model_cable_length(),
+            g: sc.plant.g,
+            omega: sc.plant.omega,
+            swing_weight: c.plus_swing_weight,
+            vertex_dwell: c.plus_vertex_dwell.unwrap_or(2.0 / sc.plant.omega),
+            approach_speed: c.plus_approach_speed,
+            robustness: c.plus_robustness,
+        };
         let tail = sc.residual_window + 2.0;
         cfg.law = Some(crate::timelaw::TimeLaw::plan(&sc.path, &settings, sc.dt, tail));
-        let period = env("CS_RP", f64::INFINITY);
-        cfg.replan = Some(crate::plus::Replan { settings, period, after_delay: env("CS_AD", 0.25), tail, dt: sc.dt });
-    }
-    if let (crate::path::PlannedPath::Polyline(p), true) = (&sc.path, sc.controller.plus_vertices) {
-        let k = p.knots();
-        let need = Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping).duration();
+        // Replan once DRC has held the law back an eighth of a period: the predicted swing
+        // is then 45° out of phase with the motion.
         let period = 2.0 * std::f64::consts::PI / wn;
-        let long = |i: usize| k[i + 1] - k[i] >= need;
-        for i in (0..k.len() - 1).filter(|_| sc.controller.plus_slow_segments) {
-            if !long(i) {
-                let d = k[i + 1] - k[i];
-                let periods = (d / period).ceil().max(1.0);
-                cfg.slow_segments.push((k[i], k[i + 1], d / (periods * period)));
-            }
-        }
-        cfg.vertices = (1..k.len() - 1).filter(|&i| long(i - 1) && long(i)).map(|i| k[i]).collect();
-        // A long segment next to a slow one still starts or stops in steps at that vertex.
-        for i in (1..k.len() - 1).filter(|_| sc.controller.plus_slow_segments) {
-            if long(i - 1) != long(i) {
-                cfg.vertices.push(k[i]);
-            }
-        }
+        cfg.replan = Some(crate::plus::Replan { settings, period: f64::INFINITY, after_delay: period / 8.0, tail, dt: sc.dt });
+        // Deviations from the predicted swing within the sensor's own noise are not acted on.
+        cfg.deadband = meas_std;
     }
     let est = crate::estimator::SwingEstimator::new(
         crate::estimator::EstimatorParams {
             cable_length: sc.model_cable_length(),
             g: sc.plant.g,
             omega: sc.plant.omega,
-            meas_std: (sc.sensor.quantum.powi(2) / 12.0 + sc.sensor.noise_std.powi(2)).sqrt().max(1e-4),
+            meas_std,
             accel_std: 0.05,
             history_s: 0.5,
         },
         t_start,
         sc.path.start(),
     );
-    let identify = (std::env::var("CS_ID").is_ok() && cfg.law.is_some()).then(|| {
+    // Identification searches h × 0.6 … 1.8 around the belief (ω × 0.75 … 1.3), adopts an
+    // estimate known to 2 % that differs by more than 2 %, and keeps explicit or LQR gains.
+    let identify = (planned && sc.controller.plus_identify).then(|| {
         let id = crate::plus::Identify {
             band: (wn * 0.75, wn * 1.3),
             period: 0.1,
-            max_std: std::env::var("CS_MS").ok().and_then(|v| v.parse().ok()).unwrap_or(0.01),
+            max_std: 0.02,
             threshold: 0.02,
             xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),
             lambda: sc.controller.lambda,
         };
-        (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, std::env::var("CS_WIN").ok().and_then(|v| v.parse().ok()).unwrap_or(3.0)))
+        (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, 3.0))
     });
-    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY })
+    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY, events: Vec::new() })
 }
 
 enum Outer {
@@ -305,7 +304,11 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
         }
     }
     let metrics = compute_metrics(sc, &samples, completed_at, extra_delay);
-    Ok(Run { scenario: sc.name.clone(), controller, samples, metrics, gains })
+    let plus_events = match outer {
+        Outer::Plus(p) => p.events,
+        _ => Vec::new(),
+    };
+    Ok(Run { scenario: sc.name.clone(), controller, samples, metrics, gains, plus_events })
 }
 
 fn unreachable_controller(c: Controller) -> ControlError {
