@@ -66,6 +66,12 @@ impl FrequencyIdentifier {
 
     /// Residual sum of squares of the best fit at `omega`, summed over both axes.
     fn misfit(&self, omega: f64) -> Option<f64> {
+        self.fit(omega).map(|f| f.0)
+    }
+
+    /// The fit at `omega`: residual sum of squares, and the residuals' lag-one
+    /// autocorrelation (quantisation makes neighbouring residuals alike).
+    fn fit(&self, omega: f64) -> Option<(f64, f64)> {
         let t_a = self.inputs.front()?.0;
         let samples: Vec<&(f64, Vector2<f64>)> = self.samples.iter().filter(|s| s.0 >= t_a).collect();
         if samples.len() < 8 {
@@ -91,7 +97,7 @@ impl FrequencyIdentifier {
             forced.push(th);
         }
         // Per axis: θ − forced ≈ a cos + b sin + c, by normal equations.
-        let mut ssr = 0.0;
+        let (mut ssr, mut lag1) = (0.0, 0.0);
         for axis in 0..2 {
             let mut ata = Matrix4::<f64>::zeros();
             let mut atb = Vector4::<f64>::zeros();
@@ -109,9 +115,11 @@ impl FrequencyIdentifier {
             }
             ata[(3, 3)] = 1.0;
             let x = ata.try_inverse()? * atb;
-            ssr += rows.iter().map(|(a, b)| (b - a.dot(&x)).powi(2)).sum::<f64>();
+            let res: Vec<f64> = rows.iter().map(|(a, b)| b - a.dot(&x)).collect();
+            ssr += res.iter().map(|r| r * r).sum::<f64>();
+            lag1 += res.windows(2).map(|w| w[0] * w[1]).sum::<f64>();
         }
-        Some(ssr)
+        Some((ssr, if ssr > 0.0 { lag1 / ssr } else { 0.0 }))
     }
 
     /// Best ω in `[lo, hi]` (rad/s), from a grid of 41 and a parabola; `None` without enough data.
@@ -137,10 +145,12 @@ impl FrequencyIdentifier {
         let n = used.len();
         let mean = used.iter().sum::<Vector2<f64>>() / n as f64;
         let rms_signal = (used.iter().map(|v| (v - mean).norm_squared()).sum::<f64>() / n as f64).sqrt();
-        let ssr = self.misfit(omega)?;
+        let (ssr, rho) = self.fit(omega)?;
         let rms_residual = (ssr / n as f64).sqrt();
-        // 2 axes × (a, b, offset) and ω are fitted.
-        let sigma2 = ssr / (2 * n).saturating_sub(7).max(1) as f64;
+        // 2 axes × (a, b, offset) and ω are fitted. Correlated residuals carry less
+        // information than as many independent ones: the variance grows by (1 + ρ)/(1 − ρ).
+        let rho = rho.clamp(0.0, 0.95);
+        let sigma2 = ssr / (2 * n).saturating_sub(7).max(1) as f64 * (1.0 + rho) / (1.0 - rho);
         let omega_std = if curvature > 0.0 { omega * (sigma2 / curvature).sqrt() } else { f64::INFINITY };
         Some(FrequencyEstimate { omega, rms_residual, rms_signal, samples: n, omega_std })
     }
@@ -153,18 +163,18 @@ mod tests {
     use crate::sensor::{SensorParams, SwingSensor};
 
     /// The true plant (spherical, h = 0.95 m) moved by a velocity pulse, seen by the default
-    /// sensor (60 Hz, 4e-3 rad steps): ω is found within 3 % from 1.5 s of data, whatever the
-    /// search band's centre.
+    /// sensor (60 Hz, 4e-3 rad steps): ω is found within 3 % from 3 s of data, with a
+    /// standard deviation under the 2 % drc-plus asks for, whatever the search band's centre.
     #[test]
     fn finds_the_swing_frequency_of_a_quantised_swing() {
         let prm = PlantParams::default();
         let truth = (prm.g / prm.cable_length).sqrt();
         let mut plant = Plant::new(prm, Vector2::zeros(), Vector2::zeros(), Vector2::zeros());
         let mut sensor = SwingSensor::new(SensorParams::default());
-        let mut id = FrequencyIdentifier::new(prm.g, 1.5);
+        let mut id = FrequencyIdentifier::new(prm.g, 3.0);
         let (mut q, mut q_dot) = (Vector2::zeros(), Vector2::<f64>::zeros());
         let dt = 1e-3;
-        for k in 0..1700 {
+        for k in 0..3000 {
             let t = k as f64 * dt;
             if let Some(s) = sensor.update(t, plant.theta()) {
                 id.sample(s.t, s.theta);
@@ -179,8 +189,8 @@ mod tests {
         for centre in [0.85, 1.0, 1.15] {
             let est = id.estimate(truth * centre * 0.75, truth * centre * 1.3).unwrap();
             let err = est.omega / truth - 1.0;
-            eprintln!("{est:?} {err}");
-            assert!(est.omega_std < 0.01 * truth, "{est:?}");
+            // Measured: 0.06–0.07 % off, standard deviation 0.55 %: drc-plus would adopt it.
+            assert!(est.omega_std < 0.02 * est.omega, "{est:?}");
             assert!(err.abs() < 0.03, "centre {centre}: {est:?}, error {:.1} %", 100.0 * err);
         }
     }

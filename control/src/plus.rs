@@ -218,7 +218,7 @@ impl DrcPlus {
             _ => false,
         };
         let hold = if at_vertex { (r.settings.vertex_dwell - (t - self.still_since)).max(0.0) } else { 0.0 };
-        let start = PlanStart { l: self.l, theta, theta_dot, q, q_dot, r: path.position(self.l), hold };
+        let start = PlanStart { l: self.l, theta, theta_dot, q, q_dot, r: path.position(self.l), hold, elapsed: t - self.t0 };
         let law = TimeLaw::plan_from(path, &r.settings, r.dt, r.tail, &start, Some(&old.remaining_dwells(self.nu)));
         self.law = Some(law);
         self.nu = 0.0;

@@ -43,6 +43,9 @@ pub struct ControllerParams {
     pub plus_vertex_dwell: Option<f64>,
     /// Planned law: speed of the final approach, as a fraction of the plan's.
     pub plus_approach_speed: f64,
+    /// Planned law: time up to this multiple of the plan's duration goes to a smaller swing
+    /// (the swing weight is raised while the law still ends by then); `None`: no target.
+    pub plus_completion_target: Option<f64>,
     /// Planned law: relative frequency band to cancel over (0: at ω only).
     pub plus_robustness: f64,
     /// Planned law: identify the swing frequency online and replan when it differs.
@@ -115,6 +118,7 @@ impl Scenario {
                 plus_swing_weight: 0.1,
                 plus_vertex_dwell: None,
                 plus_approach_speed: 0.5,
+                plus_completion_target: Some(1.4),
                 plus_robustness: 0.0,
                 plus_identify: true,
             },
@@ -288,6 +292,11 @@ impl Scenario {
         if !(c.plus_approach_speed > 0.0 && c.plus_approach_speed <= 1.0) {
             return Err(invalid("controller.plus_approach_speed", "must be in (0, 1] (fraction of the plan's speed)"));
         }
+        if let Some(v) = c.plus_completion_target {
+            if !(v.is_finite() && v >= 1.0) {
+                return Err(invalid("controller.plus_completion_target", "must be ≥ 1 (multiple of the plan's duration), or 0 for none"));
+            }
+        }
         if !(0.0..0.5).contains(&c.plus_robustness) {
             return Err(invalid("controller.plus_robustness", "must be in [0, 0.5)"));
         }
@@ -389,6 +398,7 @@ struct ControllerFile {
     plus_approach_speed: Option<f64>,
     plus_robustness: Option<f64>,
     plus_identify: Option<bool>,
+    plus_completion_target: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -546,6 +556,10 @@ impl ScenarioFile {
         sc.controller.plus_vertex_dwell = c.plus_vertex_dwell.or(sc.controller.plus_vertex_dwell);
         set(&mut sc.controller.plus_approach_speed, c.plus_approach_speed);
         set(&mut sc.controller.plus_robustness, c.plus_robustness);
+        // 0 switches the target off.
+        if let Some(v) = c.plus_completion_target {
+            sc.controller.plus_completion_target = (v > 0.0).then_some(v);
+        }
         if let Some(v) = c.plus_identify {
             sc.controller.plus_identify = v;
         }

@@ -164,6 +164,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             swing_weight: c.plus_swing_weight,
             vertex_dwell: c.plus_vertex_dwell.unwrap_or(2.0 / sc.plant.omega),
             approach_speed: c.plus_approach_speed,
+            deadline: c.plus_completion_target.map(|f| f * sc.path.end()),
             robustness: c.plus_robustness,
         };
         let tail = sc.residual_window + 2.0;

@@ -32,6 +32,10 @@ const FINE_DL: f64 = 0.005;
 /// steps then minimise it by least squares instead of diverging. At this weight an
 /// unreachable remainder costs more than any dwell once `|V| ≳ 1e-5`.
 const SOFTNESS: f64 = 1e5;
+/// Range (s/deg²) and steps of the swing-weight search when the law has a deadline.
+const MIN_SWING_WEIGHT: f64 = 0.01;
+const MAX_SWING_WEIGHT: f64 = 3.0;
+const WEIGHT_BISECTIONS: usize = 6;
 /// Spacing (s of path parameter) of the waits that slow the final approach.
 const APPROACH_DL: f64 = 0.005;
 /// The final approach lasts this many inner-loop time constants `1/ω_c`.
@@ -57,6 +61,9 @@ pub struct LawSettings {
     pub vertex_dwell: f64,
     /// Speed (fraction of the plan's) of the final approach to `L`; 1 arrives at full speed.
     pub approach_speed: f64,
+    /// Spend the time up to this (s after the motion start) on less swing: the swing weight
+    /// is raised above `swing_weight` as far as the law still reaches `L` by then.
+    pub deadline: Option<f64>,
     /// Relative frequency band `r` to cancel over: 0 cancels at ω alone; `r > 0` cancels at
     /// ω(1 − r) and ω(1 + r) instead, so a cable-length error (h × (1 ± 2r), roughly) leaves
     /// little swing, for a longer law.
@@ -87,13 +94,15 @@ pub struct PlanStart {
     pub r: Vector2<f64>,
     /// Least time (s) the reference must still wait at `l` (the rest of a vertex stop).
     pub hold: f64,
+    /// Time since the motion started (s).
+    pub elapsed: f64,
 }
 
 impl PlanStart {
     /// At rest at the start of `path`.
     pub fn at_rest(path: &PlannedPath) -> Self {
         let q = path.start();
-        Self { l: 0.0, theta: Vector2::zeros(), theta_dot: Vector2::zeros(), q, q_dot: Vector2::zeros(), r: q, hold: 0.0 }
+        Self { l: 0.0, theta: Vector2::zeros(), theta_dot: Vector2::zeros(), q, q_dot: Vector2::zeros(), r: q, hold: 0.0, elapsed: 0.0 }
     }
 
     /// The swing the rest of the motion must cancel, as the running sum it amounts to, per
@@ -140,8 +149,38 @@ impl TimeLaw {
     }
 
     /// Plan the rest of `path` from `start`. `warm`: the dwells of the law being replaced,
-    /// tried first (a replan then costs one solve instead of nine).
+    /// tried first (a replan then costs one solve instead of three). With a deadline, time
+    /// left before it goes to a smaller swing: the swing weight is raised from
+    /// `swing_weight` to the largest (up to `MAX_SWING_WEIGHT`) whose law still ends by the
+    /// deadline, found by bisection in log scale.
     pub fn plan_from(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<&[(f64, f64)]>) -> Self {
+        let Some(deadline) = settings.deadline else {
+            return Self::plan_weighted(path, settings, dt, tail, start, warm, settings.swing_weight);
+        };
+        let available = deadline - start.elapsed;
+        let plan = |w: f64, warm: Option<&[(f64, f64)]>| Self::plan_weighted(path, settings, dt, tail, start, warm, w);
+        let base = plan(settings.swing_weight, warm);
+        if base.duration() > available || settings.swing_weight >= MAX_SWING_WEIGHT {
+            return base;
+        }
+        let heavy = plan(MAX_SWING_WEIGHT, Some(base.dwells()));
+        if heavy.duration() <= available {
+            return heavy;
+        }
+        let (mut lo, mut hi, mut best) = (settings.swing_weight.max(MIN_SWING_WEIGHT).ln(), MAX_SWING_WEIGHT.ln(), base);
+        for _ in 0..WEIGHT_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            let law = plan(mid.exp(), Some(best.dwells()));
+            if law.duration() <= available {
+                (lo, best) = (mid, law);
+            } else {
+                hi = mid;
+            }
+        }
+        best
+    }
+
+    fn plan_weighted(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<&[(f64, f64)]>, swing_weight: f64) -> Self {
         let wn = settings.wn();
         let l0 = start.l.clamp(0.0, path.end());
         let cells = Cells::new(path, l0);
@@ -178,7 +217,7 @@ impl TimeLaw {
         };
         let robust = if settings.robustness > 0.0 { vec![at_freq(1.0 - settings.robustness), at_freq(1.0 + settings.robustness)] } else { Vec::new() };
         // The envelope |P| · scale / h is the swing amplitude (rad); the weight is per deg².
-        let weight = settings.swing_weight * (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
+        let weight = swing_weight * (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
         let problem = Problem { cells: &cells, at: &at, lower: &lower, nominal: at_freq(1.0), robust, weight };
         let warm_start: Option<Vec<f64>> = warm.map(|w| {
             // Each old dwell goes to the nearest candidate at or after it.
@@ -207,10 +246,8 @@ impl TimeLaw {
             consider(&mut best, problem.solve(w, 0.05, 300));
         }
         if best.as_ref().is_none_or(|b| b.2 >= 1e-4) {
-            for start in [0.002, 0.005, 0.01] {
-                for rho in [0.02, 0.05, 0.1] {
-                    consider(&mut best, problem.solve(lower.iter().map(|lo| lo + start).collect(), rho, 600));
-                }
+            for (start, rho) in [(0.005, 0.05), (0.002, 0.02), (0.01, 0.1)] {
+                consider(&mut best, problem.solve(lower.iter().map(|lo| lo + start).collect(), rho, 600));
             }
         }
         let (_, dwell, ratio) = best.unwrap_or_else(|| (0.0, lower.clone(), 1.0));
@@ -463,8 +500,19 @@ fn solve(&self, mut dwell: Vec<f64>, rho: f64, iterations: usize) -> Vec<f64> {
     const MAX_STEP: f64 = 0.05;
     let (lower, weight) = (self.lower, self.weight);
     let m = dwell.len();
+    // Stop once the merit (cost + μ|V|²/2) has not improved by 0.1 ms in 30 steps.
+    let (mut best_merit, mut since) = (f64::INFINITY, 0);
     for _ in 0..iterations {
         let ev = self.evaluate(&dwell);
+        let merit = dwell.iter().sum::<f64>() + weight * ev.envelope + 0.5 * SOFTNESS * ev.v.norm_squared();
+        if merit < best_merit - 1e-4 {
+            (best_merit, since) = (merit, 0);
+        } else {
+            since += 1;
+            if since >= 30 {
+                break;
+            }
+        }
         let cost: Vec<f64> = ev.envelope_grad.iter().map(|g| 1.0 + weight * g).collect();
         let mut free = vec![true; m];
         let mut step = vec![0.0; m];
@@ -513,11 +561,15 @@ mod tests {
     use crate::path::{FigureEight, Polyline};
 
     fn settings(h: f64) -> LawSettings {
-        LawSettings { cable_length: h, g: 9.81, omega: 40.0, swing_weight: 0.1, vertex_dwell: 0.1, approach_speed: 1.0 / 3.0, robustness: 0.0 }
+        LawSettings { cable_length: h, g: 9.81, omega: 40.0, swing_weight: 0.1, vertex_dwell: 0.05, approach_speed: 0.5, deadline: None, robustness: 0.0 }
     }
 
-    /// Integrate the believed model under `law` to clock time `nu`; returns the start a
-    /// replan would see there.
+    fn paths() -> [PlannedPath; 2] {
+        [PlannedPath::Polyline(Polyline::test1()), PlannedPath::FigureEight(FigureEight::test2())]
+    }
+
+    /// Integrate the believed model under `law` to clock time `nu`: the start a replan
+    /// would see there.
     fn state_at(law: &TimeLaw, path: &PlannedPath, s: &LawSettings, nu: f64) -> PlanStart {
         let dt = law.dt;
         let (mut q, mut q_dot) = (path.start(), Vector2::zeros());
@@ -532,27 +584,103 @@ mod tests {
             th_dot += (-(s.g / s.cable_length) * th - acc / s.cable_length) * dt;
             th += th_dot * dt;
         }
-        PlanStart { l: law.l_at(n as f64 * dt), theta: th, theta_dot: th_dot, q, q_dot, r, hold: 0.0 }
+        PlanStart { l: law.l_at(n as f64 * dt), theta: th, theta_dot: th_dot, q, q_dot, r, hold: 0.0, elapsed: nu }
     }
 
+    /// The largest predicted swing from `from` s after the law ends to the end of its record.
+    fn swing_after(law: &TimeLaw, from: f64) -> f64 {
+        let k0 = ((law.duration() + from) / law.dt) as usize;
+        law.theta[k0.min(law.theta.len())..].iter().map(|t| t.norm()).fold(0.0, f64::max)
+    }
+
+    /// In the believed model (inner loop included) the planned law leaves no swing once the
+    /// platform has caught up, for test1 and test2 and three cable lengths. Measured:
+    /// 0.004–0.008° in every case, for 1.16–1.66 s (test1) and 0.49–0.94 s (test2) of added delay.
     #[test]
-    fn explore() {
+    fn planned_law_leaves_no_swing_in_the_model() {
         for h in [0.76, 0.95, 1.14] {
-            for path in [PlannedPath::Polyline(Polyline::test1()), PlannedPath::FigureEight(FigureEight::test2())] {
-                let s = settings(h);
-                let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
-                eprintln!("h {h} L {:.3} added {:.3} ratio {:.1e} dwells {:?}", path.end(), law.added_delay(), law.residual_ratio, law.dwells());
-                for nu in [0.3, 1.05, 1.1, 1.15, 1.19, 1.25, 1.35, 1.7] {
-                    let st = state_at(&law, &path, &s, nu);
-                    let cells = Cells::new(&path, st.l.max(0.0));
-                    let rem = law.remaining_dwells(nu);
-                    let (at, d): (Vec<f64>, Vec<f64>) = rem.iter().copied().unzip();
-                    let lower = vec![0.0; at.len()];
-                    let p0 = st.equivalent_sum(&s) / cells.scale;
-                    let pr = Problem { cells: &cells, at: &at, lower: &lower, nominal: (s.wn(), p0), robust: Vec::new(), weight: 0.0 };
-                    eprintln!("   nu {nu}: l {:.3} |V| {:.2e} |p0| {:.2e}", st.l, pr.evaluate(&d).v.norm(), p0.norm());
-                }
+            for path in paths() {
+                let law = TimeLaw::plan(&path, &settings(h), 0.001, 4.0);
+                let left = swing_after(&law, 0.3);
+                assert!(left < 0.02f64.to_radians(), "h {h}, L {}: {:.4}° left, {law:?}", path.end(), left.to_degrees());
+                // Without the plan the same model keeps swinging by degrees.
+                let unplanned = TimeLaw::from_dwells(0.0, path.end(), Vec::new(), 0.001, 1.0).nominal_swing(&path, &settings(h), &PlanStart::at_rest(&path), 4.0);
+                assert!(swing_after(&unplanned, 0.3) > 1f64.to_radians());
+                assert!(law.added_delay() < 0.6 * path.end(), "h {h}: {}", law.added_delay());
             }
         }
+    }
+
+    /// Replanning from the state the law itself predicts asks for (almost) nothing new: the
+    /// rest of the old law still cancels. This checks the start's equivalent sum, inner
+    /// loop and all. Measured |V| ≤ 1.3e-3 against |p0| up to 0.13.
+    #[test]
+    fn a_replan_from_the_predicted_state_keeps_the_rest_of_the_law() {
+        for path in paths() {
+            let s = settings(0.95);
+            let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
+            for nu in [0.3, 1.05, 1.19, 1.25, 1.7, 2.5, 3.3] {
+                let st = state_at(&law, &path, &s, nu);
+                let cells = Cells::new(&path, st.l.max(0.0));
+                let (at, d): (Vec<f64>, Vec<f64>) = law.remaining_dwells(nu).into_iter().unzip();
+                let lower = vec![0.0; at.len()];
+                let p0 = st.equivalent_sum(&s) / cells.scale;
+                let pr = Problem { cells: &cells, at: &at, lower: &lower, nominal: (s.wn(), p0), robust: Vec::new(), weight: 0.0 };
+                let v = pr.evaluate(&d).v.norm();
+                assert!(v < 2e-3, "L {} ν {nu}: |V| {v:.2e}, |p0| {:.2e}", path.end(), p0.norm());
+            }
+        }
+    }
+
+    /// Regression: just before test1's vertex, a swing error along the first segment can
+    /// only be cancelled by the few millimetres of it left. The hard-constrained steps used
+    /// to wander off there: |V| 0.094 and 0.25 s more dwell. Measured with the soft steps:
+    /// |V| 0.009 (the error's own size) and 0.02 s more.
+    #[test]
+    fn a_replan_that_cannot_cancel_does_not_blow_up_the_dwells() {
+        let path = PlannedPath::Polyline(Polyline::test1());
+        let s = settings(0.95);
+        let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
+        let nu = (0..).map(|k| k as f64 * 1e-3).find(|nu| law.l_at(*nu) >= 0.400).unwrap();
+        let mut start = state_at(&law, &path, &s, nu);
+        start.theta.x += 0.2f64.to_radians();
+        let rest = law.remaining_dwells(nu);
+        let before: f64 = rest.iter().map(|d| d.1).sum();
+        let replan = TimeLaw::plan_from(&path, &s, 0.001, 4.0, &start, Some(&rest));
+        assert!(replan.residual_ratio < 0.03, "{replan:?}");
+        assert!(replan.added_delay() < before + 0.1, "{before} → {replan:?}");
+    }
+
+    /// The envelope gradient and the Jacobian agree with finite differences.
+    #[test]
+    fn gradients_match_finite_differences() {
+        let path = PlannedPath::Polyline(Polyline::test1());
+        let cells = Cells::new(&path, 0.0);
+        let at: Vec<f64> = (1..12).map(|j| j as f64 * 0.25).collect();
+        let lower = vec![0.0; at.len()];
+        let pr = Problem { cells: &cells, at: &at, lower: &lower, nominal: (3.2, Vector4::zeros()), robust: Vec::new(), weight: 0.0 };
+        let dwell: Vec<f64> = (0..11).map(|j| 0.05 * (j % 3) as f64).collect();
+        let ev = pr.evaluate(&dwell);
+        for j in [0usize, 4, 9] {
+            let mut d2 = dwell.clone();
+            d2[j] += 1e-6;
+            let ev2 = pr.evaluate(&d2);
+            let fd = (ev2.envelope - ev.envelope) / 1e-6;
+            assert!((fd - ev.envelope_grad[j]).abs() < 1e-4 * fd.abs().max(1e-3), "envelope j {j}: {fd} vs {}", ev.envelope_grad[j]);
+            let fdv = (&ev2.v - &ev.v) / 1e-6;
+            assert!((&fdv - &ev.jac[j]).norm() < 1e-4, "V j {j}: {fdv} vs {}", ev.jac[j]);
+        }
+    }
+
+    /// A deadline with time to spare buys a smaller swing on the way, and is kept.
+    #[test]
+    fn a_deadline_spends_spare_time_on_less_swing() {
+        let path = PlannedPath::FigureEight(FigureEight::test2());
+        let free = TimeLaw::plan(&path, &settings(0.95), 0.001, 4.0);
+        let deadline = 1.4 * path.end();
+        let slow = TimeLaw::plan(&path, &LawSettings { deadline: Some(deadline), ..settings(0.95) }, 0.001, 4.0);
+        let max = |l: &TimeLaw| l.theta.iter().map(|t| t.norm()).fold(0.0, f64::max);
+        assert!(slow.duration() <= deadline + 1e-9 && slow.duration() > free.duration());
+        assert!(max(&slow) < 0.7 * max(&free), "{} vs {}", max(&slow), max(&free));
     }
 }
