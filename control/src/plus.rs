@@ -77,8 +77,13 @@ pub struct Identify {
     pub band: (f64, f64),
     /// Check this often (s).
     pub period: f64,
+    /// The identifier's window (s).
+    pub window: f64,
     /// Largest relative standard deviation of an estimate that may be adopted.
     pub max_std: f64,
+    /// Largest RMS fit residual (rad) of an estimate that may be adopted: a free pendulum
+    /// fits to the sensor's noise; a load held by an obstacle does not.
+    pub max_residual: f64,
     /// Adopt an estimate that differs from the current belief by more than this fraction
     /// and by more than three standard deviations.
     pub threshold: f64,
@@ -198,12 +203,16 @@ impl DrcPlus {
         self.cfg.replan.is_some() && self.law.is_some() && !self.ended && self.nu >= 0.0
     }
 
+    /// How far (s) DRC has held the planned law back since it was planned.
+    pub fn behind(&self, t: f64) -> f64 {
+        (t - self.planned_at) - self.nu
+    }
+
     /// Whether the planned law is due for a replan at `t`.
     pub fn replan_due(&self, t: f64) -> bool {
         match (&self.cfg.replan, &self.law) {
             (Some(r), Some(_)) => {
-                let behind = (t - self.planned_at) - self.nu;
-                !self.ended && self.nu >= 0.0 && (t - self.planned_at >= r.period - 1e-9 || behind >= r.after_delay)
+                !self.ended && self.nu >= 0.0 && (t - self.planned_at >= r.period - 1e-9 || self.behind(t) >= r.after_delay)
             }
             _ => false,
         }
@@ -311,6 +320,8 @@ pub struct DrcPlusLoop {
     pub identify: Option<(Identify, crate::identify::FrequencyIdentifier)>,
     /// When identification last ran (s).
     pub identified_at: f64,
+    /// When DRC last held the planned law back far enough to force a replan (s).
+    pub held_at: f64,
     /// What the loop decided on its own, in order.
     pub events: Vec<PlusEvent>,
 }
@@ -360,11 +371,18 @@ impl DrcPlusLoop {
     /// and replan. Returns the estimate adopted, if any.
     fn identify(&mut self, t: f64, path: &PlannedPath) -> Option<crate::identify::FrequencyEstimate> {
         let (cfg, id) = self.identify.as_ref()?;
-        if t - self.identified_at < cfg.period - 1e-9 || !self.controller.replannable() {
+        // Only while the law runs as planned: when DRC has held it back within the window,
+        // something other than the pendulum (an obstacle) may have been moving the load.
+        let late = self.controller.cfg.replan.map_or(0.0, |r| 0.5 * r.after_delay);
+        let held_back = self.controller.behind(t) > late || t - self.held_at < cfg.window;
+        if t - self.identified_at < cfg.period - 1e-9 || !self.controller.replannable() || held_back {
             return None;
         }
         self.identified_at = t;
-        let est = id.estimate(cfg.band.0, cfg.band.1).filter(|e| e.omega_std <= cfg.max_std * e.omega)?;
+        let inside = |w: f64| w > cfg.band.0 * 1.02 && w < cfg.band.1 / 1.02;
+        let est = id
+            .estimate(cfg.band.0, cfg.band.1)
+            .filter(|e| e.omega_std <= cfg.max_std * e.omega && e.rms_residual <= cfg.max_residual && inside(e.omega))?;
         let settings = self.controller.cfg.replan?.settings;
         let now = (settings.g / settings.cable_length).sqrt();
         if (est.omega / now - 1.0).abs() <= cfg.threshold || (est.omega - now).abs() <= 3.0 * est.omega_std {
@@ -392,6 +410,7 @@ impl DrcPlusLoop {
     /// One control step ending at `t`, acting on the estimated current swing.
     pub fn step(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
         if self.identify(t, path).is_none() && self.controller.replan_due(t) {
+            self.held_at = t;
             self.replan(t, path);
         }
         let out = self.controller.step(t, dt, self.estimator.theta(), path);

@@ -153,6 +153,26 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         replan: None,
         deadband: 0.0,
     };
+    if let (crate::path::PlannedPath::Polyline(p), true) = (&sc.path, sc.controller.plus_vertices) {
+        let k = p.knots();
+        let need = Shaper::design(sc.controller.plus_shaper, wn, sc.controller.shaper_damping).duration();
+        let period = 2.0 * std::f64::consts::PI / wn;
+        let long = |i: usize| k[i + 1] - k[i] >= need;
+        for i in (0..k.len() - 1).filter(|_| sc.controller.plus_slow_segments) {
+            if !long(i) {
+                let d = k[i + 1] - k[i];
+                let periods = (d / period).ceil().max(1.0);
+                cfg.slow_segments.push((k[i], k[i + 1], d / (periods * period)));
+            }
+        }
+        cfg.vertices = (1..k.len() - 1).filter(|&i| long(i - 1) && long(i)).map(|i| k[i]).collect();
+        // A long segment next to a slow one still starts or stops in steps at that vertex.
+        for i in (1..k.len() - 1).filter(|_| sc.controller.plus_slow_segments) {
+            if long(i - 1) != long(i) {
+                cfg.vertices.push(k[i]);
+            }
+        }
+    }
     // The planned law assumes a constant cable length; with hoisting the shaped law runs.
     let planned = sc.controller.plus_time_law == crate::scenario::PlusTimeLaw::Planned && sc.hoist.is_none();
     if planned {
@@ -189,19 +209,23 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         sc.path.start(),
     );
     // Identification searches h × 0.6 … 1.8 around the belief (ω × 0.75 … 1.3), adopts an
-    // estimate known to 2 % that differs by more than 2 %, and keeps explicit or LQR gains.
+    // estimate known to 2 % that fits to the sensor's noise and differs by more than 2 %, and
+    // keeps explicit or LQR gains.
     let identify = (planned && sc.controller.plus_identify).then(|| {
         let id = crate::plus::Identify {
             band: (wn * 0.75, wn * 1.3),
             period: 0.1,
+            window: 3.0,
             max_std: 0.02,
+            max_residual: 3.0 * meas_std,
             threshold: 0.02,
             xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),
             lambda: sc.controller.lambda,
         };
-        (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, 3.0))
+        let window = id.window;
+        (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, window))
     });
-    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY, events: Vec::new() })
+    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY, held_at: f64::NEG_INFINITY, events: Vec::new() })
 }
 
 enum Outer {
