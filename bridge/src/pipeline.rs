@@ -342,6 +342,19 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
         let swing = newest.filter(|m| now - m.t_capture_ns <= cfg.stale_after_ns).and_then(|m| m.theta.map(|t| (t, m)));
         let mut flags = 0u32;
         let t_loop = (now - start) as f64 / 1e9;
+        // Ticks missed (a slow replan, a busy machine): the robot held the last reference
+        // meanwhile, so the controllers hold for that long too and then take one ordinary
+        // step. Stepping the whole gap at once would make the reference jump along the path
+        // and the platform cut across it.
+        let gap = dt - 1e-3;
+        let dt = 1e-3;
+        if gap > 0.0 {
+            if let Some(p) = plus.as_mut() {
+                p.hold(t_loop, gap, path);
+            } else if let Some(d) = drc.as_mut() {
+                d.hold(gap, path);
+            }
+        }
         let (q_ref, tau, l) = if let Some(p) = plus.as_mut() {
             // drc-plus: the estimator takes each sample at its capture time (once).
             if let Some((theta, m)) = swing {
@@ -381,7 +394,7 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
                     (o.q_ref, o.tau, o.l)
                 }
                 None => {
-                    plan_l += dt;
+                    plan_l += dt + gap.max(0.0);
                     (path.position(plan_l), 0.0, plan_l)
                 }
             }

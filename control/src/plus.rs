@@ -66,8 +66,6 @@ pub struct Replan {
     pub after_delay: f64,
     /// Nominal swing recorded this long past the law's end (s).
     pub tail: f64,
-    /// The law's time step (s).
-    pub dt: f64,
 }
 
 /// Online identification of the swing frequency, and what follows a new estimate.
@@ -219,7 +217,8 @@ impl DrcPlus {
     }
 
     /// Replan the rest of the law at `t` from the estimated swing and platform state.
-    pub fn replan(&mut self, t: f64, path: &PlannedPath, theta: Vector2<f64>, theta_dot: Vector2<f64>, q: Vector2<f64>, q_dot: Vector2<f64>) {
+    /// `quick`: a small correction (see [`TimeLaw::replan`]).
+    pub fn replan(&mut self, t: f64, path: &PlannedPath, theta: Vector2<f64>, theta_dot: Vector2<f64>, q: Vector2<f64>, q_dot: Vector2<f64>, quick: bool) {
         let (Some(r), Some(old)) = (self.cfg.replan, &self.law) else { return };
         // A vertex stop is kept for its full length once begun.
         let at_vertex = match path {
@@ -228,7 +227,7 @@ impl DrcPlus {
         };
         let hold = if at_vertex { (r.settings.vertex_dwell - (t - self.still_since)).max(0.0) } else { 0.0 };
         let start = PlanStart { l: self.l, theta, theta_dot, q, q_dot, r: path.position(self.l), hold, elapsed: t - self.t0 };
-        let law = TimeLaw::plan_from(path, &r.settings, r.dt, r.tail, &start, Some(&old.remaining_dwells(self.nu)));
+        let law = old.replan(path, &r.settings, r.tail, &start, self.nu, quick);
         self.law = Some(law);
         self.nu = 0.0;
         self.planned_at = t;
@@ -360,9 +359,9 @@ impl DrcPlusLoop {
         }
     }
 
-    fn replan(&mut self, t: f64, path: &PlannedPath) {
+    fn replan(&mut self, t: f64, path: &PlannedPath, quick: bool) {
         let (q, q_dot) = self.estimator.platform();
-        self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot);
+        self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot, quick);
         let added_delay = self.controller.law.as_ref().map_or(0.0, |l| l.added_delay());
         self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay });
     }
@@ -397,7 +396,7 @@ impl DrcPlusLoop {
             r.settings.cable_length = h;
         }
         self.events.push(PlusEvent::Identified { t, omega: est.omega, omega_std: est.omega_std, cable_length: h });
-        self.replan(t, path);
+        self.replan(t, path, false);
         Some(est)
     }
 
@@ -411,7 +410,7 @@ impl DrcPlusLoop {
     pub fn step(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
         if self.identify(t, path).is_none() && self.controller.replan_due(t) {
             self.held_at = t;
-            self.replan(t, path);
+            self.replan(t, path, true);
         }
         let out = self.controller.step(t, dt, self.estimator.theta(), path);
         let t_est = self.estimator.time();

@@ -192,7 +192,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // Replan once DRC has held the law back an eighth of a period: the predicted swing
         // is then 45° out of phase with the motion.
         let period = 2.0 * std::f64::consts::PI / wn;
-        cfg.replan = Some(crate::plus::Replan { settings, period: f64::INFINITY, after_delay: period / 8.0, tail, dt: sc.dt });
+        cfg.replan = Some(crate::plus::Replan { settings, period: f64::INFINITY, after_delay: period / 8.0, tail });
         // Deviations from the predicted swing within the sensor's own noise are not acted on.
         cfg.deadband = meas_std;
     }

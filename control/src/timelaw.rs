@@ -32,6 +32,8 @@ const FINE_DL: f64 = 0.005;
 /// steps then minimise it by least squares instead of diverging. At this weight an
 /// unreachable remainder costs more than any dwell once `|V| ≳ 1e-5`.
 const SOFTNESS: f64 = 1e5;
+/// Most solver steps in a replan.
+const REPLAN_ITERATIONS: usize = 150;
 /// Range (s/deg²) and steps of the swing-weight search when the law has a deadline.
 const MIN_SWING_WEIGHT: f64 = 0.01;
 const MAX_SWING_WEIGHT: f64 = 3.0;
@@ -139,27 +141,28 @@ pub struct TimeLaw {
     dwells: Vec<(f64, f64)>,
     /// `|V(ω)|` left, relative to the path length (0: the model's swing is cancelled).
     pub residual_ratio: f64,
+    /// The swing weight (s/deg²) it was planned with.
+    pub swing_weight: f64,
 }
 
 impl TimeLaw {
     /// Plan the law for the whole of `path`, from rest (see [`LawSettings`]), sampled every
     /// `dt` (s), with its nominal swing recorded for `tail` s past the end.
     pub fn plan(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64) -> Self {
-        Self::plan_from(path, settings, dt, tail, &PlanStart::at_rest(path), None)
+        Self::plan_from(path, settings, dt, tail, &PlanStart::at_rest(path))
     }
 
-    /// Plan the rest of `path` from `start`. `warm`: the dwells of the law being replaced,
-    /// tried first (a replan then costs one solve instead of three). With a deadline, time
+    /// Plan the rest of `path` from `start`. With a deadline, time
     /// left before it goes to a smaller swing: the swing weight is raised from
     /// `swing_weight` to the largest (up to `MAX_SWING_WEIGHT`) whose law still ends by the
     /// deadline, found by bisection in log scale.
-    pub fn plan_from(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<&[(f64, f64)]>) -> Self {
+    pub fn plan_from(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart) -> Self {
         let Some(deadline) = settings.deadline else {
-            return Self::plan_weighted(path, settings, dt, tail, start, warm, settings.swing_weight);
+            return Self::plan_weighted(path, settings, dt, tail, start, None, settings.swing_weight);
         };
         let available = deadline - start.elapsed;
-        let plan = |w: f64, warm: Option<&[(f64, f64)]>| Self::plan_weighted(path, settings, dt, tail, start, warm, w);
-        let base = plan(settings.swing_weight, warm);
+        let plan = |w: f64, warm: Option<&[(f64, f64)]>| Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), w);
+        let base = plan(settings.swing_weight, None);
         if base.duration() > available || settings.swing_weight >= MAX_SWING_WEIGHT {
             return base;
         }
@@ -180,7 +183,16 @@ impl TimeLaw {
         best
     }
 
-    fn plan_weighted(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<&[(f64, f64)]>, swing_weight: f64) -> Self {
+    /// Replan the rest of this law from `start` (its clock at `nu`) with the swing weight it
+    /// was planned with. `quick`: one warm-started solve of at most `REPLAN_ITERATIONS`
+    /// steps, keeping the old rest if that cancels better (a few ms, for small corrections);
+    /// otherwise, as for a new plan, fresh starts too when the warm one does not cancel
+    /// (tens of ms, for a new swing frequency).
+    pub fn replan(&self, path: &PlannedPath, settings: &LawSettings, tail: f64, start: &PlanStart, nu: f64, quick: bool) -> Self {
+        Self::plan_weighted(path, settings, self.dt, tail, start, Some((&self.remaining_dwells(nu), quick)), self.swing_weight)
+    }
+
+    fn plan_weighted(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<(&[(f64, f64)], bool)>, swing_weight: f64) -> Self {
         let wn = settings.wn();
         let l0 = start.l.clamp(0.0, path.end());
         let cells = Cells::new(path, l0);
@@ -219,7 +231,8 @@ impl TimeLaw {
         // The envelope |P| · scale / h is the swing amplitude (rad); the weight is per deg².
         let weight = swing_weight * (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
         let problem = Problem { cells: &cells, at: &at, lower: &lower, nominal: at_freq(1.0), robust, weight };
-        let warm_start: Option<Vec<f64>> = warm.map(|w| {
+        let quick = warm.is_some_and(|w| w.1);
+        let warm_start: Option<Vec<f64>> = warm.map(|(w, _)| {
             // Each old dwell goes to the nearest candidate at or after it.
             let mut d = lower.clone();
             for (p, secs) in w.iter().filter(|(p, _)| *p >= l0 - 1e-9) {
@@ -229,30 +242,32 @@ impl TimeLaw {
             }
             d
         });
+        // Candidates compete on the merit the solver minimises: dwell + weighted envelope +
+        // μ|V|²/2. A warm start that leaves more than 0.05° of swing gets fresh starts too.
         let mut best: Option<(f64, Vec<f64>, f64)> = None;
         let consider = |best: &mut Option<(f64, Vec<f64>, f64)>, dwell: Vec<f64>| {
             let ev = problem.evaluate(&dwell);
             let ratio = ev.v.norm();
-            let cost: f64 = dwell.iter().sum::<f64>() + weight * ev.envelope;
-            let better = match best {
-                None => true,
-                Some((c, _, r)) => (ratio < 1e-4 && (*r >= 1e-4 || cost < *c)) || (*r >= 1e-4 && ratio < *r),
-            };
-            if better {
-                *best = Some((cost, dwell, ratio));
+            let merit = dwell.iter().sum::<f64>() + weight * ev.envelope + 0.5 * SOFTNESS * ev.v.norm_squared();
+            if best.as_ref().is_none_or(|b| merit < b.0) {
+                *best = Some((merit, dwell, ratio));
             }
         };
+        let left_rad = |ratio: f64| ratio * cells.scale / settings.cable_length;
         if let Some(w) = warm_start {
-            consider(&mut best, problem.solve(w, 0.05, 300));
+            consider(&mut best, w.clone());
+            consider(&mut best, problem.solve(w, 0.05, if quick { REPLAN_ITERATIONS } else { 600 }));
         }
-        if best.as_ref().is_none_or(|b| b.2 >= 1e-4) {
+        if !quick && best.as_ref().is_none_or(|b| left_rad(b.2) > 0.05f64.to_radians()) {
             for (start, rho) in [(0.005, 0.05), (0.002, 0.02), (0.01, 0.1)] {
                 consider(&mut best, problem.solve(lower.iter().map(|lo| lo + start).collect(), rho, 600));
             }
         }
         let (_, dwell, ratio) = best.unwrap_or_else(|| (0.0, lower.clone(), 1.0));
         let dwells: Vec<(f64, f64)> = at.iter().zip(&dwell).filter(|(_, d)| **d > 1e-6).map(|(p, d)| (*p, *d)).collect();
-        Self::from_dwells(l0, path.end(), dwells, dt, ratio).nominal_swing(path, settings, start, tail)
+        let mut law = Self::from_dwells(l0, path.end(), dwells, dt, ratio).nominal_swing(path, settings, start, tail);
+        law.swing_weight = swing_weight;
+        law
     }
 
     /// The law that runs from `l0` to `l_end` at full speed with the given dwells `(l, s)`.
@@ -277,7 +292,7 @@ impl TimeLaw {
                 (l0 + nu - shift).min(l_end)
             })
             .collect();
-        Self { dt, l, theta: Vec::new(), dwells, residual_ratio }
+        Self { dt, l, theta: Vec::new(), dwells, residual_ratio, swing_weight: 0.0 }
     }
 
     /// Clock time (s) at which the law reaches `L`.
@@ -644,9 +659,8 @@ mod tests {
         let nu = (0..).map(|k| k as f64 * 1e-3).find(|nu| law.l_at(*nu) >= 0.400).unwrap();
         let mut start = state_at(&law, &path, &s, nu);
         start.theta.x += 0.2f64.to_radians();
-        let rest = law.remaining_dwells(nu);
-        let before: f64 = rest.iter().map(|d| d.1).sum();
-        let replan = TimeLaw::plan_from(&path, &s, 0.001, 4.0, &start, Some(&rest));
+        let before: f64 = law.remaining_dwells(nu).iter().map(|d| d.1).sum();
+        let replan = law.replan(&path, &s, 4.0, &start, nu, true);
         assert!(replan.residual_ratio < 0.03, "{replan:?}");
         assert!(replan.added_delay() < before + 0.1, "{before} → {replan:?}");
     }
