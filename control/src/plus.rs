@@ -321,6 +321,8 @@ pub struct DrcPlusLoop {
     pub identified_at: f64,
     /// When DRC last held the planned law back far enough to force a replan (s).
     pub held_at: f64,
+    /// The identifier's previous acceptable estimate.
+    pub last_estimate: Option<crate::identify::FrequencyEstimate>,
     /// What the loop decided on its own, in order.
     pub events: Vec<PlusEvent>,
 }
@@ -381,7 +383,11 @@ impl DrcPlusLoop {
         let inside = |w: f64| w > cfg.band.0 * 1.02 && w < cfg.band.1 / 1.02;
         let est = id
             .estimate(cfg.band.0, cfg.band.1)
-            .filter(|e| e.omega_std <= cfg.max_std * e.omega && e.rms_residual <= cfg.max_residual && inside(e.omega))?;
+            .filter(|e| e.omega_std <= cfg.max_std * e.omega && e.rms_residual <= cfg.max_residual && inside(e.omega));
+        // Two estimates in a row must agree (within twice their standard deviation) before
+        // one is believed: a single early estimate can be off by more than its σ says.
+        let previous = std::mem::replace(&mut self.last_estimate, est);
+        let est = est.filter(|e| previous.is_some_and(|p| (p.omega - e.omega).abs() <= 2.0 * p.omega_std.max(e.omega_std)))?;
         let settings = self.controller.cfg.replan?.settings;
         let now = (settings.g / settings.cable_length).sqrt();
         if (est.omega / now - 1.0).abs() <= cfg.threshold || (est.omega - now).abs() <= 3.0 * est.omega_std {
