@@ -1,4 +1,6 @@
-//! Cost of one DRC step and one simulator step (1 ms of simulated time).
+//! Cost of one DRC step and one simulator step (1 ms of simulated time), and of what
+//! drc-plus computes now and then: planning its time law, replanning it, identifying the
+//! swing frequency.
 //! Run: `cargo bench -p craneswing-benches --bench control`.
 
 use craneswing_control::{Barrier, Drc, DrcConfig, FigureEight, Plant, PlantModel, PlantParams, PlannedPath, Polyline};
@@ -55,5 +57,36 @@ fn plant_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, drc_step, plant_step);
+fn drc_plus_planning(c: &mut Criterion) {
+    use craneswing_control::identify::FrequencyIdentifier;
+    use craneswing_control::timelaw::{LawSettings, PlanStart, TimeLaw};
+    let mut g = c.benchmark_group("drc_plus");
+    g.sample_size(10);
+    let s = LawSettings { cable_length: 0.95, g: 9.81, omega: 40.0, swing_weight: 0.1, vertex_dwell: 0.05, approach_speed: 0.5, deadline: None, robustness: 0.0 };
+    for (name, path) in [("test1", PlannedPath::Polyline(Polyline::test1())), ("test2", PlannedPath::FigureEight(FigureEight::test2()))] {
+        g.bench_function(format!("plan_{name}"), |b| b.iter(|| TimeLaw::plan(black_box(&path), &s, 1e-3, 4.0)));
+        // A replan a third of the way along, from a state 0.1° off the law's prediction.
+        let law = TimeLaw::plan(&path, &s, 1e-3, 4.0);
+        let nu = law.duration() / 3.0;
+        let l = law.l_at(nu);
+        let q = path.position(l);
+        let start = PlanStart { l, theta: Vector2::new(0.1f64.to_radians(), 0.0), theta_dot: Vector2::zeros(), q, q_dot: Vector2::zeros(), r: q, hold: 0.0, elapsed: nu };
+        for (kind, quick) in [("quick", true), ("full", false)] {
+            g.bench_function(format!("replan_{kind}_{name}"), |b| b.iter(|| law.replan(&path, &s, 4.0, black_box(&start), nu, quick)));
+        }
+    }
+    // 3 s of a seeded swing (60 Hz samples, 1 kHz inputs), then one estimate.
+    let mut id = FrequencyIdentifier::new(9.81, 3.0);
+    for k in 0..3000 {
+        let t = k as f64 * 1e-3;
+        id.input(t, 1e-3, Vector2::new(if t < 0.2 { 0.3 } else { 0.0 }, 0.0));
+        if k % 17 == 0 {
+            id.sample(t, Vector2::new(0.01 * (3.21 * t).sin(), 0.0));
+        }
+    }
+    g.bench_function("identify_3s", |b| b.iter(|| black_box(&id).estimate(2.4, 4.2)));
+    g.finish();
+}
+
+criterion_group!(benches, drc_step, plant_step, drc_plus_planning);
 criterion_main!(benches);

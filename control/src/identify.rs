@@ -122,23 +122,29 @@ impl FrequencyIdentifier {
         Some((ssr, if ssr > 0.0 { lag1 / ssr } else { 0.0 }))
     }
 
-    /// Best ω in `[lo, hi]` (rad/s), from a grid of 41 and a parabola; `None` without enough data.
+    /// Best ω in `[lo, hi]` (rad/s), from a coarse and a fine grid and a parabola; `None`
+    /// without enough data.
     pub fn estimate(&self, lo: f64, hi: f64) -> Option<FrequencyEstimate> {
-        const N: usize = 41;
-        let grid: Vec<f64> = (0..N).map(|k| lo * (hi / lo).powf(k as f64 / (N - 1) as f64)).collect();
-        let costs: Vec<f64> = grid.iter().map(|w| self.misfit(*w)).collect::<Option<Vec<f64>>>()?;
-        let k = costs.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).map(|(k, _)| k)?;
-        // Parabola through the three points, in u = log ω (the grid is geometric): SSR ≈
-        // a (u − u*)² + c, so var(u*) ≈ σ² / a with σ² the residual variance.
-        let du = (hi / lo).ln() / (N - 1) as f64;
-        let (omega, curvature) = if k > 0 && k + 1 < N {
+        // Geometric grids: 11 points over the band, then 9 between the best one's neighbours.
+        let grid = |a: f64, b: f64, n: usize| -> Option<(Vec<f64>, Vec<f64>, usize, f64)> {
+            let g: Vec<f64> = (0..n).map(|k| a * (b / a).powf(k as f64 / (n - 1) as f64)).collect();
+            let c: Vec<f64> = g.iter().map(|w| self.misfit(*w)).collect::<Option<Vec<f64>>>()?;
+            let k = c.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)).map(|(k, _)| k)?;
+            Some((g, c, k, (b / a).ln() / (n - 1) as f64))
+        };
+        let (coarse, _, kc, _) = grid(lo, hi, 11)?;
+        let (omega, curvature) = if kc > 0 && kc + 1 < coarse.len() {
+            let (g, costs, k, du) = grid(coarse[kc - 1], coarse[kc + 1], 9)?;
+            let k = k.clamp(1, g.len() - 2);
+            // Parabola through three points, in u = log ω: SSR ≈ a (u − u*)² + c, so
+            // var(u*) ≈ σ² / a with σ² the residual variance.
             let (c0, c1, c2) = (costs[k - 1], costs[k], costs[k + 1]);
             let denom = c0 - 2.0 * c1 + c2;
             let off = if denom > 0.0 { (0.5 * (c0 - c2) / denom).clamp(-1.0, 1.0) } else { 0.0 };
-            (grid[k] * (off * du).exp(), denom / (2.0 * du * du))
+            (g[k] * (off * du).exp(), denom / (2.0 * du * du))
         } else {
             // At the band's edge: no minimum inside, no confidence.
-            (grid[k], 0.0)
+            (coarse[kc], 0.0)
         };
         let t_a = self.inputs.front()?.0;
         let used: Vec<Vector2<f64>> = self.samples.iter().filter(|s| s.0 >= t_a).map(|s| s.1).collect();

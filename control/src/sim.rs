@@ -214,7 +214,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
     let identify = (planned && sc.controller.plus_identify).then(|| {
         let id = crate::plus::Identify {
             band: (wn * 0.75, wn * 1.3),
-            period: 0.1,
+            period: 0.2,
             window: 3.0,
             max_std: 0.02,
             max_residual: 3.0 * meas_std,

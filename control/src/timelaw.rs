@@ -157,12 +157,17 @@ impl TimeLaw {
     /// `swing_weight` to the largest (up to `MAX_SWING_WEIGHT`) whose law still ends by the
     /// deadline, found by bisection in log scale.
     pub fn plan_from(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart) -> Self {
+        Self::plan_from_warm(path, settings, dt, tail, start, None)
+    }
+
+    /// [`Self::plan_from`], warm-started from `warm` dwells when given.
+    fn plan_from_warm(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<&[(f64, f64)]>) -> Self {
         let Some(deadline) = settings.deadline else {
-            return Self::plan_weighted(path, settings, dt, tail, start, None, settings.swing_weight);
+            return Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), settings.swing_weight);
         };
         let available = deadline - start.elapsed;
         let plan = |w: f64, warm: Option<&[(f64, f64)]>| Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), w);
-        let base = plan(settings.swing_weight, None);
+        let base = plan(settings.swing_weight, warm);
         if base.duration() > available || settings.swing_weight >= MAX_SWING_WEIGHT {
             return base;
         }
@@ -183,13 +188,18 @@ impl TimeLaw {
         best
     }
 
-    /// Replan the rest of this law from `start` (its clock at `nu`) with the swing weight it
-    /// was planned with. `quick`: one warm-started solve of at most `REPLAN_ITERATIONS`
-    /// steps, keeping the old rest if that cancels better (a few ms, for small corrections);
-    /// otherwise, as for a new plan, fresh starts too when the warm one does not cancel
-    /// (tens of ms, for a new swing frequency).
+    /// Replan the rest of this law from `start` (its clock at `nu`). `quick`: one
+    /// warm-started solve of at most `REPLAN_ITERATIONS` steps with the swing weight this
+    /// law was planned with, keeping the old rest if that cancels better (a few ms, for
+    /// small corrections). Otherwise (a new swing frequency) as a new plan warm-started from
+    /// the old rest, the deadline's weight search included (tens of ms).
     pub fn replan(&self, path: &PlannedPath, settings: &LawSettings, tail: f64, start: &PlanStart, nu: f64, quick: bool) -> Self {
-        Self::plan_weighted(path, settings, self.dt, tail, start, Some((&self.remaining_dwells(nu), quick)), self.swing_weight)
+        let rest = self.remaining_dwells(nu);
+        if quick {
+            Self::plan_weighted(path, settings, self.dt, tail, start, Some((&rest, true)), self.swing_weight)
+        } else {
+            Self::plan_from_warm(path, settings, self.dt, tail, start, Some(&rest))
+        }
     }
 
     fn plan_weighted(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64, start: &PlanStart, warm: Option<(&[(f64, f64)], bool)>, swing_weight: f64) -> Self {

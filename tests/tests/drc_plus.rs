@@ -34,23 +34,19 @@ fn drc_plus_meets_the_goals_on_test1_and_test2() {
     }
 }
 
-/// The goals with the controller's cable length 20 % short and long. Measured:
-/// test1 h×0.8: 1.29° / 0.18° / 1.45× / 0.22 mm (DRC max 1.67°); h×1.2: **1.63°** / 0.16° /
-/// 1.495× / 0.23 mm (DRC 1.62°). test2 h×0.8: 1.02° / 0.15° / 1.46×; h×1.2: 1.37° / 0.21° /
-/// 1.47× (DRC 2.42° and 2.33°). One goal is missed, by 1 %: test1's max swing with h×1.2.
-/// Until the frequency is identified (t ≈ 1.4 s, after the first segment) the law cancels
-/// the first segment at the believed, lower frequency; making up for it within 1.5× leaves
-/// no time to spend on a smaller swing.
+/// The goals with the controller's cable length 20 % short and long. Measured (max /
+/// residual / completion / path dev): test1 h×0.8: 1.45° / 0.15° / 1.44× / 0.22 mm (DRC max
+/// 1.67°); h×1.2: 1.616° / 0.19° / 1.49× / 0.23 mm (DRC 1.618°: the thinnest margin of all).
+/// test2 h×0.8: 1.35° / 0.18° / 1.33×; h×1.2: 1.36° / 0.16° / 1.40× (DRC 2.42° and 2.33°).
 #[test]
-fn drc_plus_meets_the_goals_with_a_20_percent_length_error_but_one() {
+fn drc_plus_meets_the_goals_with_a_20_percent_length_error() {
     for base in [Scenario::test1(), Scenario::test2()] {
         for h_err in [0.8, 1.2] {
             let sc = with_length_error(&base, h_err);
             let (off, drc, plus) = (m(&sc, Controller::Off), m(&sc, Controller::Drc), m(&sc, Controller::DrcPlus));
             let tag = format!("{} h×{h_err}", sc.name);
             assert!(plus.residual_peak_rad.unwrap() <= 0.3f64.to_radians(), "{tag}: {plus:?}");
-            let max_limit = if sc.name == "test1" && h_err > 1.0 { 1.02 } else { 1.0 };
-            assert!(plus.max_swing_rad < max_limit * drc.max_swing_rad, "{tag}: {plus:?} vs {drc:?}");
+            assert!(plus.max_swing_rad < drc.max_swing_rad, "{tag}: {plus:?} vs {drc:?}");
             assert!(plus.path_dev_m <= off.path_dev_m, "{tag}: {plus:?} vs {off:?}");
             assert!(plus.completion_s.unwrap() <= 1.5 * sc.plan_end(), "{tag}: {plus:?}");
         }
@@ -68,7 +64,7 @@ fn identified(run: &Run) -> Vec<f64> {
 }
 
 /// Told the cable is 0.76 or 1.14 m, drc-plus finds the 0.95 m from the swing. Measured
-/// (last estimate adopted): 0.943 / 0.963 m (test1), 0.956 / 0.922 m (test2); with the
+/// (last estimate adopted): 0.947 / 0.949 m (test1), 0.925 / 0.955 m (test2); with the
 /// length right it adopts nothing.
 #[test]
 fn drc_plus_identifies_the_cable_length_it_was_told_wrong() {
