@@ -637,6 +637,12 @@ mod tests {
             ("[path]\nkind = \"test1\"\n[controller]\nldot_min = 1.0\n", "controller.ldot_min/ldot_max"),
             ("[path]\nkind = \"test2\"\n[obstacle]\n", "obstacle"),
             ("[path]\nkind = \"test1\"\npoints = [[0, 0], [1, 0]]\n", "path"),
+            ("[path]\nkind = \"test1\"\n[controller]\nplus_time_law = \"fast\"\n", "controller.plus_time_law"),
+            ("[path]\nkind = \"test1\"\n[controller]\nplus_completion_target = 0.5\n", "controller.plus_completion_target"),
+            ("[path]\nkind = \"test1\"\n[controller]\nplus_approach_speed = 0\n", "controller.plus_approach_speed"),
+            ("[path]\nkind = \"test1\"\n[controller]\nplus_robustness = 0.6\n", "controller.plus_robustness"),
+            ("[path]\nkind = \"test1\"\n[controller]\nplus_swing_weight = -1\n", "controller.plus_swing_weight"),
+            ("[path]\nkind = \"test1\"\n[controller]\nplus_vertex_dwell = 20\n", "controller.plus_vertex_dwell"),
         ];
         for (text, field) in cases {
             match Scenario::from_toml_str(text, "x.toml") {
@@ -657,6 +663,15 @@ mod tests {
                 other => panic!("{text}: {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn drc_plus_settings_parse_and_zero_turns_the_completion_target_off() {
+        let text = "[path]\nkind = \"test1\"\n[controller]\nplus_time_law = \"shaped\"\nplus_completion_target = 0\nplus_identify = false\nplus_vertex_dwell = 0.2\n";
+        let c = Scenario::from_toml_str(text, "x.toml").unwrap().controller;
+        assert_eq!((c.plus_time_law, c.plus_completion_target, c.plus_identify, c.plus_vertex_dwell), (PlusTimeLaw::Shaped, None, false, Some(0.2)));
+        let d = Scenario::test1().controller;
+        assert_eq!((d.plus_time_law, d.plus_completion_target, d.plus_identify, d.plus_vertex_dwell), (PlusTimeLaw::Planned, Some(1.4), true, None));
     }
 
     #[test]
