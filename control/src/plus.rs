@@ -1,13 +1,19 @@
 //! `drc-plus`: Delayed Reference Control taken past the paper's stated limits.
 //!
-//! 1. **A shaped time law along the path.** Plain DRC runs `l̇ = 1 − τ̇`, so the plan starts
-//!    and stops with velocity steps. Both steps excite swing; the one at the end is left
-//!    behind, because once β = 0 nothing damps it. Here `l̇ = σ(l) − τ̇`. The nominal speed
-//!    σ(l) ∈ [0, 1] rises and falls in the steps of an impulse shaper (ZV: half speed for
-//!    T/2, T the swing period) and is 0 at `L`. Shaping the *scalar* path parameter,
-//!    rather than the Cartesian reference as industrial anti-sway does, keeps every
-//!    reference a point of the path, and it cancels the start and stop transients.
-//!    τ̇ comes from eq. (13) exactly as in plain DRC, and the same linearisation holds.
+//! 1. **A time law along the path**, one of two:
+//!    - *planned* ([`crate::timelaw`], the default): dwells placed so that the believed
+//!      pendulum is left with no swing when the path ends. The law runs on a clock ν that
+//!      DRC delays: `ν̇ = 1 − τ̇`, `l = l(ν)`, with eq. (13) applied to the planned velocity
+//!      `β(l) dl/dν` and to the *deviation* from the swing the law predicts. DRC then leaves
+//!      the planned cancellation alone and acts on what the plan did not foresee. Once DRC
+//!      has held the law back for long, the prediction is stale and the law is replanned
+//!      from the estimated state ([`Replan`]); a new swing frequency from the identifier
+//!      ([`Identify`], [`crate::identify`]) is followed the same way.
+//!    - *shaped*: `l̇ = σ(l) − τ̇`, the nominal speed σ(l) ∈ [0, 1] rising and falling in the
+//!      steps of an impulse shaper (ZV: half speed for T/2), 0 at `L`. It cancels the start
+//!      and stop transients and keeps every reference a point of the path; vertices and
+//!      short segments can be shaped too. Hoisting uses it.
+//!
 //!    τ is reported as `t − t₀ − l`, the delay against the unshaped plan.
 //! 2. **Damping after the path ends.** Once `l` reaches `L`, the reference may move back and
 //!    forth *inside the last stretch of the path*: `l = L − e`, `0 ≤ e ≤ max_backoff`. The
@@ -361,6 +367,16 @@ impl DrcPlusLoop {
         }
     }
 
+    /// The reference sent for the next `dt` drives the estimator, and the platform
+    /// acceleration its inner-loop model applies goes to the identifier.
+    fn predict(&mut self, dt: f64, q_ref: Vector2<f64>) {
+        let t_est = self.estimator.time();
+        let accel = self.estimator.predict(dt, q_ref);
+        if let Some((_, id)) = &mut self.identify {
+            id.input(t_est, dt, accel);
+        }
+    }
+
     fn replan(&mut self, t: f64, path: &PlannedPath, quick: bool) {
         let (q, q_dot) = self.estimator.platform();
         self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot, quick);
@@ -419,22 +435,14 @@ impl DrcPlusLoop {
             self.replan(t, path, true);
         }
         let out = self.controller.step(t, dt, self.estimator.theta(), path);
-        let t_est = self.estimator.time();
-        let accel = self.estimator.predict(dt, out.q_ref);
-        if let Some((_, id)) = &mut self.identify {
-            id.input(t_est, dt, accel);
-        }
+        self.predict(dt, out.q_ref);
         out
     }
 
     /// One step without usable swing data: the reference holds its point on the path.
     pub fn hold(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
         let out = self.controller.hold(t, path);
-        let t_est = self.estimator.time();
-        let accel = self.estimator.predict(dt, out.q_ref);
-        if let Some((_, id)) = &mut self.identify {
-            id.input(t_est, dt, accel);
-        }
+        self.predict(dt, out.q_ref);
         out
     }
 }
