@@ -18,7 +18,7 @@
 //!
 //! Because the inner position loop is linear and the same on both axes, it scales `V(ω)` by a
 //! common factor, so the law cancels the swing of the real platform as well as of the
-//! reference. [`TimeLaw::nominal_swing`] records the swing the believed model predicts under
+//! reference. Each law records the swing the believed model predicts under
 //! the law: `drc-plus` feeds DRC the *deviation* from that prediction, so DRC only acts on what
 //! the plan did not foresee (model error, disturbances, an obstacle) and leaves the planned
 //! cancellation alone.
