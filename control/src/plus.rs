@@ -224,7 +224,9 @@ impl DrcPlus {
 
     /// Replan the rest of the law at `t` from the estimated swing and platform state.
     /// `quick`: a small correction (see [`TimeLaw::replan`]).
-    pub fn replan(&mut self, t: f64, path: &PlannedPath, theta: Vector2<f64>, theta_dot: Vector2<f64>, q: Vector2<f64>, q_dot: Vector2<f64>, quick: bool) {
+    /// `swing`: θ (rad) and θ̇ (rad/s); `platform`: position (m) and velocity (m/s).
+    pub fn replan(&mut self, t: f64, path: &PlannedPath, swing: (Vector2<f64>, Vector2<f64>), platform: (Vector2<f64>, Vector2<f64>), quick: bool) {
+        let ((theta, theta_dot), (q, q_dot)) = (swing, platform);
         let (Some(r), Some(old)) = (self.cfg.replan, &self.law) else { return };
         // A vertex stop is kept for its full length once begun.
         let at_vertex = match path {
@@ -378,8 +380,8 @@ impl DrcPlusLoop {
     }
 
     fn replan(&mut self, t: f64, path: &PlannedPath, quick: bool) {
-        let (q, q_dot) = self.estimator.platform();
-        self.controller.replan(t, path, self.estimator.theta(), self.estimator.theta_dot(), q, q_dot, quick);
+        let swing = (self.estimator.theta(), self.estimator.theta_dot());
+        self.controller.replan(t, path, swing, self.estimator.platform(), quick);
         let added_delay = self.controller.law.as_ref().map_or(0.0, |l| l.added_delay());
         self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay });
     }
