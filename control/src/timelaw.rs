@@ -10,11 +10,13 @@
 //! where `t(l) = l + D(l)` is the time the reference passes `l` and `D(l) ≥ 0`, non-decreasing,
 //! is the delay added to the plan (the same τ as DRC's, fixed in advance). `D` only grows
 //! where the reference waits or slows, so every reference stays on the path. The planner
-//! looks for the smallest total delay `D(L)` with `V(ω) = 0` on both axes: four real
-//! equations. It places dwells on a grid of path parameters (a dwell spread over
-//! neighbouring points is a slow-down) and solves by proximal sequential quadratic steps: each
-//! step is the smallest change in the dwells that zeroes the linearised `V` while lowering
-//! their sum.
+//! looks for the smallest total delay `D(L)`, plus a weighted penalty on the swing envelope
+//! on the way, with `V(ω) = 0` on both axes: four real equations. It places dwells on a grid
+//! of path parameters (a dwell spread over neighbouring points is a slow-down) and solves by
+//! proximal sequential quadratic steps: each step is the smallest change in the dwells that
+//! zeroes the linearised `V` while lowering the cost. The constraint is soft (a large
+//! weight on `|V|²`), so that where the swing can no longer be cancelled, as late in a
+//! replan, the steps settle on the least `|V|` instead of diverging.
 //!
 //! Because the inner position loop is linear and the same on both axes, it scales `V(ω)` by a
 //! common factor, so the law cancels the swing of the real platform as well as of the
