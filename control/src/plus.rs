@@ -89,7 +89,7 @@ pub struct Identify {
     /// fits to the sensor's noise; a load held by an obstacle does not.
     pub max_residual: f64,
     /// Adopt an estimate that differs from the current belief by more than this fraction
-    /// and by more than three standard deviations.
+    /// and by more than three standard deviations (σ with a 1 % floor).
     pub threshold: f64,
     /// Recompute the gains from this damping ratio (eq. 17) for the new length; `None`
     /// keeps explicit or LQR gains.
@@ -408,7 +408,10 @@ impl DrcPlusLoop {
         let est = est.filter(|e| previous.is_some_and(|p| (p.omega - e.omega).abs() <= 2.0 * p.omega_std.max(e.omega_std)))?;
         let settings = self.controller.cfg.replan?.settings;
         let now = (settings.g / settings.cable_length).sqrt();
-        if (est.omega / now - 1.0).abs() <= cfg.threshold || (est.omega - now).abs() <= 3.0 * est.omega_std {
+        // The quantised sensor biases estimates by up to ~2.5 % (seen on a 33 s path with the
+        // length exact), more than σ says: a 1 % floor under σ for the 3σ test.
+        let sigma = est.omega_std.hypot(0.01 * est.omega);
+        if (est.omega / now - 1.0).abs() <= cfg.threshold || (est.omega - now).abs() <= 3.0 * sigma {
             return None;
         }
         let h = settings.g / (est.omega * est.omega);

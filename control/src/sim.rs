@@ -209,7 +209,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         sc.path.start(),
     );
     // Identification searches h × 0.6 … 1.8 around the belief (ω × 0.75 … 1.3), adopts an
-    // estimate known to 2 % that fits to the sensor's noise and differs by more than 2 %, and
+    // estimate known to 2 % that fits to the sensor's noise and differs by more than 3 %, and
     // keeps explicit or LQR gains.
     let identify = (planned && sc.controller.plus_identify).then(|| {
         let id = crate::plus::Identify {
@@ -218,7 +218,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             window: 3.0,
             max_std: 0.02,
             max_residual: 3.0 * meas_std,
-            threshold: 0.02,
+            threshold: 0.03,
             xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),
             lambda: sc.controller.lambda,
         };
