@@ -42,7 +42,7 @@ pub fn closed_loop(sc: &Scenario, rig: &Rig, controller: Controller, look: &Rend
     .map_err(|e| BridgeError::Io { path: "robot-sim".into(), source: e })?;
     let mut cfg = PipelineConfig::new(rig.clone(), sc.clone(), controller, robot.addr());
     cfg.show = show;
-    let max_s = cfg.max_seconds.unwrap_or(sc.start_time + sc.plan_end() + sc.residual_window + 1.0);
+    let max_s = cfg.max_seconds.unwrap_or(sc.sim_duration());
     let end_ns = crate::clock::monotonic_ns() + ((max_s + 2.0) * 1e9) as i64;
     let mut sources: Vec<(Axis, Box<dyn FrameSource>)> = Vec::new();
     for (axis, offset_ns) in [(Axis::X, 0), (Axis::Y, 7_300_000)] {

@@ -26,6 +26,8 @@
 use crate::clock::{monotonic_ns, Schedule};
 use crate::error::{BridgeError, Result};
 use crate::protocol::{ref_flags, Packet, Reference, SequenceFilter, Watchdog};
+use craneswing_control::plus::PlanRequest;
+use craneswing_control::timelaw::TimeLaw;
 use craneswing_control::{scenario_gains, Controller, Drc, DrcConfig, Scenario};
 use craneswing_vision::detect::Detector;
 use craneswing_vision::measure::{LivePairer, Method, PlaneMeasurement};
@@ -52,7 +54,9 @@ pub struct PipelineConfig {
     pub stale_after_ns: i64,
     /// Robot link silence that counts as lost (ns). Default 100 ms.
     pub link_timeout_ns: i64,
-    /// Stop after this long (s); default plan end + residual window + start time + 1 s.
+    /// Stop after this long (s), if the plan has not completed and its residual window
+    /// passed by then; default the simulator's: start + 2 L + residual window + 2 s (DRC
+    /// and drc-plus take longer than the plan).
     pub max_seconds: Option<f64>,
     /// Show each camera with its detection in a window (~15 Hz), if a display exists.
     pub show: bool,
@@ -280,10 +284,32 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
         Controller::DrcPlus => Some(craneswing_control::drc_plus_for(sc, 0.0)?),
         _ => None,
     };
+    // drc-plus replans on a thread of its own (a full replan takes 12–21 ms, a quick one
+    // 3–8 ms): the loop hands out requests and puts the laws in force when they come back.
+    type Planner = (crossbeam_channel::Sender<(u64, PlanRequest)>, crossbeam_channel::Receiver<(u64, TimeLaw)>, std::thread::JoinHandle<()>);
+    let mut planner: Option<Planner> = match plus.as_mut() {
+        Some(p) => {
+            p.defer_replans = true;
+            let (req_tx, req_rx) = crossbeam_channel::unbounded::<(u64, PlanRequest)>();
+            let (law_tx, law_rx) = crossbeam_channel::unbounded::<(u64, TimeLaw)>();
+            let handle = std::thread::Builder::new()
+                .name("drc-plus-planner".into())
+                .spawn(move || {
+                    for (id, req) in req_rx {
+                        if law_tx.send((id, req.solve())).is_err() {
+                            break;
+                        }
+                    }
+                })
+                .map_err(io)?;
+            Some((req_tx, law_rx, handle))
+        }
+        None => None,
+    };
     let follows_h = sc.gains_follow_cable_length();
     let mut h_reported = sc.model_cable_length();
     let mut plan_l = -sc.start_time; // for `off`
-    let max_s = cfg.max_seconds.unwrap_or(sc.start_time + l_end + sc.residual_window + 1.0);
+    let max_s = cfg.max_seconds.unwrap_or(sc.sim_duration());
     let start = monotonic_ns();
     let mut report = PipelineReport { start_ns: start, ..Default::default() };
     let mut sched = Schedule::new(start, 1_000_000);
@@ -355,6 +381,11 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
                 d.hold(gap, path);
             }
         }
+        if let (Some(p), Some((_, laws, _))) = (plus.as_mut(), planner.as_ref()) {
+            while let Ok((id, law)) = laws.try_recv() {
+                p.offer(t_loop, id, law);
+            }
+        }
         let (q_ref, tau, l) = if let Some(p) = plus.as_mut() {
             // drc-plus: the estimator takes each sample at its capture time (once).
             if let Some((theta, m)) = swing {
@@ -399,6 +430,11 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
                 }
             }
         };
+        if let (Some(p), Some((requests, _, _))) = (plus.as_mut(), planner.as_ref()) {
+            if let Some(r) = p.take_request() {
+                let _ = requests.send(r);
+            }
+        }
         last_ref = q_ref;
         seq = seq.wrapping_add(1);
         let pkt = Packet::Reference(Reference { session, seq, t_ns: now, x: q_ref.x, y: q_ref.y, flags });
@@ -445,5 +481,9 @@ fn control_loop(cfg: &PipelineConfig, swing_rx: crossbeam_channel::Receiver<Swin
         let _ = socket.send(&pkt.encode());
     }
     report.link = filter.stats;
+    if let Some((requests, laws, handle)) = planner.take() {
+        drop((requests, laws));
+        let _ = handle.join();
+    }
     Ok(report)
 }

@@ -60,6 +60,25 @@ pub struct PlusConfig {
     pub deadband: f64,
 }
 
+/// A replan to solve, here or on another thread ([`DrcPlusLoop::take_request`]).
+#[derive(Debug, Clone)]
+pub struct PlanRequest {
+    path: PlannedPath,
+    settings: LawSettings,
+    tail: f64,
+    start: PlanStart,
+    old: TimeLaw,
+    old_nu: f64,
+    quick: bool,
+}
+
+impl PlanRequest {
+    /// Solve it: a few to a few tens of ms (`cargo bench --bench control -- drc_plus`).
+    pub fn solve(&self) -> TimeLaw {
+        self.old.replan(&self.path, &self.settings, self.tail, &self.start, self.old_nu, self.quick)
+    }
+}
+
 /// Receding-horizon replanning of the time law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Replan {
@@ -222,12 +241,13 @@ impl DrcPlus {
         }
     }
 
-    /// Replan the rest of the law at `t` from the estimated swing and platform state.
+    /// The replan of the rest of the law at `t` from the estimated swing and platform state,
+    /// to be solved by [`PlanRequest::solve`] and put in force by [`Self::install`].
     /// `quick`: a small correction (see [`TimeLaw::replan`]).
     /// `swing`: θ (rad) and θ̇ (rad/s); `platform`: position (m) and velocity (m/s).
-    pub fn replan(&mut self, t: f64, path: &PlannedPath, swing: (Vector2<f64>, Vector2<f64>), platform: (Vector2<f64>, Vector2<f64>), quick: bool) {
+    pub fn plan_request(&self, t: f64, path: &PlannedPath, swing: (Vector2<f64>, Vector2<f64>), platform: (Vector2<f64>, Vector2<f64>), quick: bool) -> Option<PlanRequest> {
         let ((theta, theta_dot), (q, q_dot)) = (swing, platform);
-        let (Some(r), Some(old)) = (self.cfg.replan, &self.law) else { return };
+        let (Some(r), Some(old)) = (self.cfg.replan, &self.law) else { return None };
         // A vertex stop is kept for its full length once begun.
         let at_vertex = match path {
             PlannedPath::Polyline(p) => p.knots().iter().any(|k| (k - self.l).abs() < 1e-9),
@@ -235,10 +255,25 @@ impl DrcPlus {
         };
         let hold = if at_vertex { (r.settings.vertex_dwell - (t - self.still_since)).max(0.0) } else { 0.0 };
         let start = PlanStart { l: self.l, theta, theta_dot, q, q_dot, r: path.position(self.l), hold, elapsed: t - self.t0 };
-        let law = old.replan(path, &r.settings, r.tail, &start, self.nu, quick);
+        Some(PlanRequest { path: path.clone(), settings: r.settings, tail: r.tail, start, old: old.clone(), old_nu: self.nu, quick })
+    }
+
+    /// Put `law` in force at `t`. The law's
+    /// clock starts where it reaches the current `l`, so the reference does not jump
+    /// when the law was solved while the old one ran on.
+    pub fn install(&mut self, t: f64, law: TimeLaw) {
+        let nu = if self.l > law.l_at(0.0) { law.clock_at(self.l) } else { 0.0 };
         self.law = Some(law);
-        self.nu = 0.0;
-        self.planned_at = t;
+        self.nu = nu;
+        self.planned_at = t - nu;
+    }
+
+    /// Replan now (solve and install at once), as the simulator does.
+    pub fn replan(&mut self, t: f64, path: &PlannedPath, swing: (Vector2<f64>, Vector2<f64>), platform: (Vector2<f64>, Vector2<f64>), quick: bool) {
+        if let Some(req) = self.plan_request(t, path, swing, platform, quick) {
+            let law = req.solve();
+            self.install(t, law);
+        }
     }
 
     /// One control step ending at time `t`, with the swing (estimate) `theta`.
@@ -333,6 +368,15 @@ pub struct DrcPlusLoop {
     pub last_estimate: Option<crate::identify::FrequencyEstimate>,
     /// What the loop decided on its own, in order.
     pub events: Vec<PlusEvent>,
+    /// Hand replans to the caller ([`Self::take_request`]) instead of solving them inside
+    /// `step`: a live loop solves them on another thread and keeps its 1 kHz.
+    pub defer_replans: bool,
+    /// A replan handed out and not yet returned: `(id, when)`.
+    pub pending: Option<(u64, f64)>,
+    /// The replan waiting to be handed out.
+    pub request: Option<(u64, PlanRequest)>,
+    /// Id of the next request.
+    pub next_id: u64,
 }
 
 /// A decision of the `drc-plus` loop worth reporting.
@@ -381,9 +425,38 @@ impl DrcPlusLoop {
 
     fn replan(&mut self, t: f64, path: &PlannedPath, quick: bool) {
         let swing = (self.estimator.theta(), self.estimator.theta_dot());
-        self.controller.replan(t, path, swing, self.estimator.platform(), quick);
-        let added_delay = self.controller.law.as_ref().map_or(0.0, |l| l.added_delay());
+        let Some(req) = self.controller.plan_request(t, path, swing, self.estimator.platform(), quick) else { return };
+        if self.defer_replans {
+            self.next_id += 1;
+            self.pending = Some((self.next_id, t));
+            self.request = Some((self.next_id, req));
+        } else {
+            let law = req.solve();
+            self.install(t, law);
+        }
+    }
+
+    fn install(&mut self, t: f64, law: TimeLaw) {
+        let added_delay = law.added_delay();
+        self.controller.install(t, law);
         self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay });
+    }
+
+    /// With `defer_replans`: the replan to solve, `(id, request)`, if one is due. Solve it
+    /// and hand the law back with [`Self::offer`].
+    pub fn take_request(&mut self) -> Option<(u64, PlanRequest)> {
+        self.request.take()
+    }
+
+    /// A solved replan, put in force at `t` if it is the one awaited; an older one is
+    /// dropped.
+    pub fn offer(&mut self, t: f64, id: u64, law: TimeLaw) {
+        if self.pending.is_some_and(|(p, _)| p == id) {
+            self.pending = None;
+            if !self.controller.ended {
+                self.install(t, law);
+            }
+        }
     }
 
     /// Run the identifier if due; on a new estimate, follow it (belief, gains, estimator)
@@ -435,7 +508,12 @@ impl DrcPlusLoop {
 
     /// One control step ending at `t`, acting on the estimated current swing.
     pub fn step(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
-        if self.identify(t, path).is_none() && self.controller.replan_due(t) {
+        // A replan handed out and never returned (a stalled solver) is given up after 1 s.
+        if self.pending.is_some_and(|(_, at)| t - at > 1.0) {
+            self.pending = None;
+        }
+        let busy = self.pending.is_some();
+        if !busy && self.identify(t, path).is_none() && self.controller.replan_due(t) {
             self.held_at = t;
             self.replan(t, path, true);
         }

@@ -225,7 +225,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         let window = id.window;
         (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, window))
     });
-    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY, held_at: f64::NEG_INFINITY, last_estimate: None, events: Vec::new() })
+    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY, held_at: f64::NEG_INFINITY, last_estimate: None, events: Vec::new(), defer_replans: false, pending: None, request: None, next_id: 0 })
 }
 
 enum Outer {

@@ -350,6 +350,14 @@ impl TimeLaw {
         }
     }
 
+    /// The first clock time at which the law reaches `l` (its duration if never).
+    pub fn clock_at(&self, l: f64) -> f64 {
+        match self.l.iter().position(|v| *v >= l - 1e-12) {
+            Some(k) => k as f64 * self.dt,
+            None => self.duration(),
+        }
+    }
+
     /// `dl/dν` ∈ [0, 1]; 0 after the end.
     pub fn speed_at(&self, nu: f64) -> f64 {
         let (k, _) = self.index(nu);
