@@ -107,6 +107,63 @@ fn plus_robustness_cancels_over_a_frequency_band() {
     }
 }
 
+/// test2 with the length 20 % long, run as the live loop runs it: replans handed out and
+/// put in force `delay_steps` control steps later (a planner thread's delay). Returns the residual,
+/// completion, the largest reference step and the replans installed.
+fn deferred_run(delay_steps: usize) -> (f64, f64, f64, usize) {
+    let sc = with_length_error(&Scenario::test2(), 1.2);
+    let mut lp = craneswing_control::drc_plus_for(&sc, 0.0).unwrap();
+    lp.defer_replans = true;
+    let mut plant = Plant::new(sc.plant, sc.path.start(), Vector2::zeros(), Vector2::zeros());
+    let mut sensor = SwingSensor::new(sc.sensor);
+    let mut in_flight: Vec<(usize, u64, craneswing_control::plus::PlanRequest)> = Vec::new();
+    let (mut completed, mut residual, mut last_ref, mut max_step, mut installed) = (None::<f64>, 0.0f64, sc.path.start(), 0.0f64, 0);
+    let dt = sc.dt;
+    for k in 0..14_000 {
+        let t = k as f64 * dt;
+        if let Some(s) = sensor.update(t, plant.theta()) {
+            lp.observe(s.t, s.theta);
+        }
+        // Solved requests come back `delay_steps` after they were handed out.
+        while in_flight.first().is_some_and(|f| k >= f.0 + delay_steps) {
+            let (_, id, req) = in_flight.remove(0);
+            lp.offer(t + dt, id, req.solve());
+            installed += 1;
+        }
+        let out = lp.step(t + dt, dt, &sc.path);
+        if let Some((id, req)) = lp.take_request() {
+            in_flight.push((k, id, req));
+        }
+        max_step = max_step.max((out.q_ref - last_ref).norm());
+        last_ref = out.q_ref;
+        if completed.is_none() && out.l >= sc.path.end() {
+            completed = Some(t);
+        }
+        if let Some(tc) = completed {
+            if t - tc <= sc.residual_window {
+                residual = residual.max(plant.theta().norm());
+            }
+        }
+        plant.step(dt, out.q_ref);
+    }
+    (residual, completed.unwrap() - sc.start_time, max_step, installed)
+}
+
+/// Replans solved elsewhere and put in force later, as in the live loop: no reference
+/// jump, and nearly the result of solving in place. Measured with a 25 ms delay: residual
+/// 0.07° / completion 8.75 s; in place 0.16° / 8.78 s; reference steps ≤ 0.13 mm per ms
+/// either way (one replan, on the identified frequency).
+#[test]
+fn replans_put_in_force_later_keep_the_reference_on_course() {
+    let (r0, c0, s0, n0) = deferred_run(0);
+    let (r, c, s, n) = deferred_run(25);
+    assert!(n0 >= 1 && n >= 1, "no replan installed: {n0} {n}");
+    assert!(r < 0.3f64.to_radians() && c < 1.5 * Scenario::test2().plan_end(), "{r} {c}");
+    assert!((c - c0).abs() < 0.3, "{c} vs {c0}");
+    // The plan's speed is at most 0.2 m/s: 0.2 mm per 1 ms step.
+    assert!(s < 2.5e-4 && s0 < 2.5e-4, "reference jumped {s} m ({s0} in place)");
+}
+
 fn first_contact(run: &Run) -> usize {
     run.samples.iter().position(|s| s.contact).expect("the load reaches the obstacle")
 }
