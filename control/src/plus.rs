@@ -152,6 +152,8 @@ pub struct DrcPlus {
     /// When the law was last (re)planned, and since when `l` has not moved (s).
     planned_at: f64,
     still_since: f64,
+    /// Time (s) the planned law was held for and has not made up yet.
+    owed: f64,
     ended: bool,
     backoff: f64,
     tau_dot: f64,
@@ -179,7 +181,7 @@ impl DrcPlus {
         };
         let (up, down) = (ramp(&cfg.shaper, true), ramp(&cfg.shaper_end, false));
         let law = cfg.law.clone();
-        Self { cfg, t0, l: -t0, law, nu: -t0, planned_at: t0, still_since: t0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
+        Self { cfg, t0, l: -t0, law, nu: -t0, planned_at: t0, still_since: t0, owed: 0.0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
     }
 
     /// Replace the gains (the cable length changed).
@@ -187,9 +189,14 @@ impl DrcPlus {
         self.cfg.drc.gains = gains;
     }
 
-    /// One period with no usable swing data (stale sensor, silent link): `l` is frozen, so
-    /// the reference holds its point on the path.
-    pub fn hold(&mut self, t: f64, path: &PlannedPath) -> DrcOutput {
+    /// `dt` s with no usable swing data (stale sensor, silent link, missed ticks): `l` is
+    /// frozen, so the reference holds its point on the path. A planned law owes the time:
+    /// it is made up inside its next dwells, where the clock may run at twice the rate
+    /// without the reference moving, so the law's timing against the swing is restored.
+    pub fn hold(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
+        if self.law.is_some() && !self.ended && self.nu >= 0.0 {
+            self.owed += dt;
+        }
         let l_end = path.end();
         self.tau_dot = if self.ended { 0.0 } else { self.sigma(self.l, l_end) };
         let tau = self.tau_end.map_or((t - self.t0) - self.l, |te| te + self.backoff);
@@ -263,6 +270,8 @@ impl DrcPlus {
     /// when the law was solved while the old one ran on.
     pub fn install(&mut self, t: f64, law: TimeLaw) {
         let nu = if self.l > law.l_at(0.0) { law.clock_at(self.l) } else { 0.0 };
+        // The new law is timed from the state now: nothing is owed to the old one.
+        self.owed = 0.0;
         self.law = Some(law);
         self.nu = nu;
         self.planned_at = t - nu;
@@ -303,6 +312,12 @@ impl DrcPlus {
             limited = nu_dot != want;
             self.tau_dot = 1.0 - nu_dot;
             self.nu += nu_dot * dt;
+            // Time owed for holds is made up inside dwells, where l does not move.
+            let catch_up = self.owed.min(dt);
+            if catch_up > 0.0 && law.speed_at(self.nu) == 0.0 && law.speed_at(self.nu + catch_up) == 0.0 {
+                self.nu += catch_up;
+                self.owed -= catch_up;
+            }
             let l = law.l_at(self.nu);
             if l != self.l {
                 self.still_since = t;
@@ -524,7 +539,7 @@ impl DrcPlusLoop {
 
     /// One step without usable swing data: the reference holds its point on the path.
     pub fn hold(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
-        let out = self.controller.hold(t, path);
+        let out = self.controller.hold(t, dt, path);
         self.predict(dt, out.q_ref);
         out
     }
