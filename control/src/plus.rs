@@ -51,7 +51,7 @@ pub struct PlusConfig {
     /// long has no component at the swing frequency, so such a segment excites nothing,
     /// along or across the path.
     pub slow_segments: Vec<(f64, f64, f64)>,
-    /// A planned time law ([`TimeLaw`]) that replaces σ(l): `l = l(ν)` on a clock ν that DRC
+    /// The initial planned time law ([`TimeLaw`]), replacing σ(l): `l = l(ν)` on a clock ν that DRC
     /// delays, with DRC acting on the deviation from the swing the law predicts.
     pub law: Option<TimeLaw>,
     /// How the law is replanned from the estimated state while the plan runs.
@@ -84,8 +84,6 @@ impl PlanRequest {
 pub struct Replan {
     /// What the planner assumes and trades.
     pub settings: LawSettings,
-    /// Replan this often (s); infinite: only when DRC has delayed the law by `after_delay`.
-    pub period: f64,
     /// Replan once DRC has held the law back this long (s) since it was planned: its
     /// predicted swing no longer describes the motion.
     pub after_delay: f64,
@@ -113,8 +111,11 @@ pub struct Identify {
     /// Recompute the gains from this damping ratio (eq. 17) for the new length; `None`
     /// keeps explicit or LQR gains.
     pub xi: Option<f64>,
-    /// λ of eq. (12), for the gains.
-    pub lambda: f64,
+}
+
+/// τ̇ of eq. (13) for the planned velocity `beta` and the swing `theta`.
+fn drc_law(drc: &DrcConfig, beta: Vector2<f64>, theta: Vector2<f64>) -> f64 {
+    -(beta.transpose() * drc.gains * theta)[0] / (beta.norm_squared() + drc.lambda)
 }
 
 /// `v` shrunk towards zero by `by` (soft threshold on its length).
@@ -141,8 +142,7 @@ fn ramp_at(ramp: &Ramp, start: f64, l: f64) -> f64 {
 /// The `drc-plus` controller.
 #[derive(Debug, Clone)]
 pub struct DrcPlus {
-    /// Its settings.
-    pub cfg: PlusConfig,
+    cfg: PlusConfig,
     t0: f64,
     l: f64,
     /// The planned law in force, if any, and its clock ν (s since it was planned, delayed
@@ -165,7 +165,7 @@ pub struct DrcPlus {
 
 impl DrcPlus {
     /// Motion starts at `t0` (s).
-    pub fn new(cfg: PlusConfig, t0: f64) -> Self {
+    pub fn new(mut cfg: PlusConfig, t0: f64) -> Self {
         // The shaper's step response is piecewise constant: speed c_k = Σ_{i≤k} A_i from
         // t_k to t_{k+1}, covering c_k (t_{k+1} − t_k) of path parameter. The stop mirrors it.
         let ramp = |sh: &Shaper, rising: bool| -> Ramp {
@@ -180,7 +180,8 @@ impl DrcPlus {
                 .collect()
         };
         let (up, down) = (ramp(&cfg.shaper, true), ramp(&cfg.shaper_end, false));
-        let law = cfg.law.clone();
+        // The initial law; from here on `law` holds the one in force.
+        let law = cfg.law.take();
         Self { cfg, t0, l: -t0, law, nu: -t0, planned_at: t0, still_since: t0, owed: 0.0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
     }
 
@@ -238,14 +239,9 @@ impl DrcPlus {
         (t - self.planned_at) - self.nu
     }
 
-    /// Whether the planned law is due for a replan at `t`.
+    /// Whether the planned law is due for a replan at `t`: DRC has held it back too long.
     pub fn replan_due(&self, t: f64) -> bool {
-        match (&self.cfg.replan, &self.law) {
-            (Some(r), Some(_)) => {
-                !self.ended && self.nu >= 0.0 && (t - self.planned_at >= r.period - 1e-9 || self.behind(t) >= r.after_delay)
-            }
-            _ => false,
-        }
+        self.replannable() && self.cfg.replan.is_some_and(|r| self.behind(t) >= r.after_delay)
     }
 
     /// The replan of the rest of the law at `t` from the estimated swing and platform state,
@@ -277,19 +273,25 @@ impl DrcPlus {
         self.planned_at = t - nu;
     }
 
-    /// Replan now (solve and install at once), as the simulator does.
-    pub fn replan(&mut self, t: f64, path: &PlannedPath, swing: (Vector2<f64>, Vector2<f64>), platform: (Vector2<f64>, Vector2<f64>), quick: bool) {
-        if let Some(req) = self.plan_request(t, path, swing, platform, quick) {
-            let law = req.solve();
-            self.install(t, law);
+    /// The rate of `l` (shaped law) or of the planned law's clock, for a nominal rate
+    /// `nominal`: eq. (13) on `beta` and `theta`, never ahead of the nominal rate, backing up
+    /// at most at plan speed, and within the τ̈ limit. Updates τ̇; returns the rate and
+    /// whether a limit bit.
+    fn delayed_rate(drc: &DrcConfig, tau_dot: &mut f64, nominal: f64, beta: Vector2<f64>, theta: Vector2<f64>, dt: f64) -> (f64, bool) {
+        let lim = drc.limits;
+        let want = nominal - drc_law(drc, beta, theta);
+        let mut rate = want.clamp(lim.ldot_min, lim.ldot_max * nominal);
+        if let Some(a) = lim.tau_ddot_max {
+            let prev = nominal - *tau_dot;
+            rate = rate.clamp(prev - a * dt, prev + a * dt);
         }
+        *tau_dot = nominal - rate;
+        (rate, rate != want)
     }
 
     /// One control step ending at time `t`, with the swing (estimate) `theta`.
     pub fn step(&mut self, t: f64, dt: f64, theta: Vector2<f64>, path: &PlannedPath) -> DrcOutput {
         let l_end = path.end();
-        let lim = self.cfg.drc.limits;
-        let law = |beta: Vector2<f64>| -(beta.transpose() * self.cfg.drc.gains * theta)[0] / (beta.norm_squared() + self.cfg.drc.lambda);
         let (beta, limited);
         if let (false, true) = (self.ended, self.nu < 0.0 && self.law.is_some()) {
             // Before the motion starts the reference waits at the start.
@@ -302,15 +304,8 @@ impl DrcPlus {
             // swing the plan did not predict.
             beta = path.beta(self.l) * law.speed_at(self.nu);
             let theta_dev = shrink(theta - law.theta_at(self.nu), self.cfg.deadband);
-            let tau_dot = -(beta.transpose() * self.cfg.drc.gains * theta_dev)[0] / (beta.norm_squared() + self.cfg.drc.lambda);
-            let want = 1.0 - tau_dot;
-            let mut nu_dot = want.clamp(lim.ldot_min, lim.ldot_max);
-            if let Some(a) = lim.tau_ddot_max {
-                let prev = 1.0 - self.tau_dot;
-                nu_dot = nu_dot.clamp(prev - a * dt, prev + a * dt);
-            }
-            limited = nu_dot != want;
-            self.tau_dot = 1.0 - nu_dot;
+            let nu_dot;
+            (nu_dot, limited) = Self::delayed_rate(&self.cfg.drc, &mut self.tau_dot, 1.0, beta, theta_dev, dt);
             self.nu += nu_dot * dt;
             // Time owed for holds is made up inside dwells, where l does not move.
             let catch_up = self.owed.min(dt);
@@ -330,15 +325,8 @@ impl DrcPlus {
         } else if !self.ended {
             beta = path.beta(self.l);
             let sigma = self.sigma(self.l, l_end);
-            let want = sigma - law(beta);
-            // Never ahead of the shaped plan's own speed; back up at most at plan speed.
-            let mut ldot = want.clamp(lim.ldot_min, lim.ldot_max * sigma);
-            if let Some(a) = lim.tau_ddot_max {
-                let prev = sigma - self.tau_dot;
-                ldot = ldot.clamp(prev - a * dt, prev + a * dt);
-            }
-            limited = ldot != want;
-            self.tau_dot = sigma - ldot;
+            let ldot;
+            (ldot, limited) = Self::delayed_rate(&self.cfg.drc, &mut self.tau_dot, sigma, beta, theta, dt);
             self.l += ldot * dt;
             if self.l >= l_end {
                 self.l = l_end;
@@ -346,7 +334,7 @@ impl DrcPlus {
             }
         } else {
             beta = path.beta(l_end - 1e-9);
-            let want = law(beta) - self.backoff / self.cfg.t_restore;
+            let want = drc_law(&self.cfg.drc, beta, theta) - self.backoff / self.cfg.t_restore;
             let e_dot = want.clamp(-1.0, 1.0);
             let e = (self.backoff + e_dot * dt).clamp(0.0, self.cfg.max_backoff);
             limited = e_dot != want || e != self.backoff + e_dot * dt;
@@ -375,23 +363,23 @@ pub struct DrcPlusLoop {
     pub estimator: crate::estimator::SwingEstimator,
     /// Online frequency identification (with a planned law only).
     pub identify: Option<(Identify, crate::identify::FrequencyIdentifier)>,
-    /// When identification last ran (s).
-    pub identified_at: f64,
-    /// When DRC last held the planned law back far enough to force a replan (s).
-    pub held_at: f64,
-    /// The identifier's previous acceptable estimate.
-    pub last_estimate: Option<crate::identify::FrequencyEstimate>,
     /// What the loop decided on its own, in order.
     pub events: Vec<PlusEvent>,
     /// Hand replans to the caller ([`Self::take_request`]) instead of solving them inside
     /// `step`: a live loop solves them on another thread and keeps its 1 kHz.
     pub defer_replans: bool,
+    /// When identification last ran (s).
+    identified_at: f64,
+    /// When DRC last held the planned law back far enough to force a replan (s).
+    held_at: f64,
+    /// The identifier's previous acceptable estimate.
+    last_estimate: Option<crate::identify::FrequencyEstimate>,
     /// A replan handed out and not yet returned: `(id, when)`.
-    pub pending: Option<(u64, f64)>,
+    pending: Option<(u64, f64)>,
     /// The replan waiting to be handed out.
-    pub request: Option<(u64, PlanRequest)>,
-    /// Id of the next request.
-    pub next_id: u64,
+    request: Option<(u64, PlanRequest)>,
+    /// Id of the last request.
+    last_id: u64,
 }
 
 /// A decision of the `drc-plus` loop worth reporting.
@@ -401,7 +389,7 @@ pub enum PlusEvent {
     Identified {
         /// When (s).
         t: f64,
-        /// The estimate (rad/s) and its standard deviation.
+        /// The estimate (rad/s).
         omega: f64,
         /// Standard deviation of `omega` (rad/s).
         omega_std: f64,
@@ -420,6 +408,23 @@ pub enum PlusEvent {
 }
 
 impl DrcPlusLoop {
+    /// The controller with its estimator and, for a planned law, its identifier.
+    pub fn new(controller: DrcPlus, estimator: crate::estimator::SwingEstimator, identify: Option<(Identify, crate::identify::FrequencyIdentifier)>) -> Self {
+        Self {
+            controller,
+            estimator,
+            identify,
+            events: Vec::new(),
+            defer_replans: false,
+            identified_at: f64::NEG_INFINITY,
+            held_at: f64::NEG_INFINITY,
+            last_estimate: None,
+            pending: None,
+            request: None,
+            last_id: 0,
+        }
+    }
+
     /// A camera sample captured at `t_capture` (s); samples not newer than the last are ignored.
     pub fn observe(&mut self, t_capture: f64, theta: Vector2<f64>) {
         self.estimator.update(t_capture, theta);
@@ -442,9 +447,9 @@ impl DrcPlusLoop {
         let swing = (self.estimator.theta(), self.estimator.theta_dot());
         let Some(req) = self.controller.plan_request(t, path, swing, self.estimator.platform(), quick) else { return };
         if self.defer_replans {
-            self.next_id += 1;
-            self.pending = Some((self.next_id, t));
-            self.request = Some((self.next_id, req));
+            self.last_id += 1;
+            self.pending = Some((self.last_id, t));
+            self.request = Some((self.last_id, req));
         } else {
             let law = req.solve();
             self.install(t, law);
@@ -503,10 +508,9 @@ impl DrcPlusLoop {
             return None;
         }
         let h = settings.g / (est.omega * est.omega);
-        if let Some(xi) = cfg.xi {
-            self.controller.set_gains(crate::drc::DrcConfig::from_damping(xi, h, settings.g, cfg.lambda).gains);
-        }
-        self.estimator.set_cable_length(h);
+        let drc = &self.controller.cfg.drc;
+        let gains = cfg.xi.map_or(drc.gains, |xi| DrcConfig::from_damping(xi, h, settings.g, drc.lambda).gains);
+        self.follow_cable_length(h, gains);
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
         }

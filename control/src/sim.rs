@@ -192,7 +192,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // Replan once DRC has held the law back an eighth of a period: the predicted swing
         // is then 45° out of phase with the motion.
         let period = 2.0 * std::f64::consts::PI / wn;
-        cfg.replan = Some(crate::plus::Replan { settings, period: f64::INFINITY, after_delay: period / 8.0, tail });
+        cfg.replan = Some(crate::plus::Replan { settings, after_delay: period / 8.0, tail });
         // Deviations from the predicted swing within the sensor's own noise are not acted on.
         cfg.deadband = meas_std;
     }
@@ -220,12 +220,11 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             max_residual: 3.0 * meas_std,
             threshold: 0.03,
             xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),
-            lambda: sc.controller.lambda,
         };
         let window = id.window;
         (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, window))
     });
-    Ok(crate::plus::DrcPlusLoop { controller: crate::plus::DrcPlus::new(cfg, sc.start_time), estimator: est, identify, identified_at: f64::NEG_INFINITY, held_at: f64::NEG_INFINITY, last_estimate: None, events: Vec::new(), defer_replans: false, pending: None, request: None, next_id: 0 })
+    Ok(crate::plus::DrcPlusLoop::new(crate::plus::DrcPlus::new(cfg, sc.start_time), est, identify))
 }
 
 enum Outer {

@@ -109,6 +109,18 @@ impl PlanStart {
         Self { l: 0.0, theta: Vector2::zeros(), theta_dot: Vector2::zeros(), q, q_dot: Vector2::zeros(), r: q, hold: 0.0, elapsed: 0.0 }
     }
 
+    /// Advance the believed linear model by `dt` with the reference `r` sent (semi-implicit
+    /// Euler on the inner loop and the pendulum).
+    fn advance(&mut self, r: Vector2<f64>, dt: f64, s: &LawSettings) {
+        let w = s.omega;
+        let acc = w * w * (r - self.q) - 2.0 * w * self.q_dot;
+        self.q_dot += acc * dt;
+        self.q += self.q_dot * dt;
+        self.theta_dot += (-(s.g / s.cable_length) * self.theta - acc / s.cable_length) * dt;
+        self.theta += self.theta_dot * dt;
+        self.r = r;
+    }
+
     /// The swing the rest of the motion must cancel, as the running sum it amounts to, per
     /// axis (re, im): `P = −hθ + i(hθ̇ + q̇)/ω` is the free swing (θ = −Re(e^{iωt}P)/h), and the
     /// inner loop turns the reference's future sum `S` into `H(iω)(S + r − q) + iω q̇/(iω + ω_c)²`
@@ -371,18 +383,11 @@ impl TimeLaw {
     /// `tail` s past its end (semi-implicit Euler at the law's step).
     fn nominal_swing(mut self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, tail: f64) -> Self {
         let n = self.l.len() + (tail / self.dt).ceil() as usize;
-        let (mut q, mut q_dot) = (start.q, start.q_dot);
-        let (mut th, mut th_dot) = (start.theta, start.theta_dot);
-        let (dt, w) = (self.dt, s.omega);
+        let mut model = *start;
         self.theta = Vec::with_capacity(n);
         for k in 0..n {
-            self.theta.push(th);
-            let r = path.position(self.l_at((k + 1) as f64 * dt));
-            let acc = w * w * (r - q) - 2.0 * w * q_dot;
-            q_dot += acc * dt;
-            q += q_dot * dt;
-            th_dot += (-(s.g / s.cable_length) * th - acc / s.cable_length) * dt;
-            th += th_dot * dt;
+            self.theta.push(model.theta);
+            model.advance(path.position(self.l_at((k + 1) as f64 * self.dt)), self.dt, s);
         }
         self
     }
@@ -606,20 +611,12 @@ mod tests {
     /// Integrate the believed model under `law` to clock time `nu`: the start a replan
     /// would see there.
     fn state_at(law: &TimeLaw, path: &PlannedPath, s: &LawSettings, nu: f64) -> PlanStart {
-        let dt = law.dt;
-        let (mut q, mut q_dot) = (path.start(), Vector2::zeros());
-        let (mut th, mut th_dot) = (Vector2::zeros(), Vector2::<f64>::zeros());
-        let n = (nu / dt).round() as usize;
-        let mut r = q;
+        let n = (nu / law.dt).round() as usize;
+        let mut st = PlanStart::at_rest(path);
         for k in 0..n {
-            r = path.position(law.l_at((k + 1) as f64 * dt));
-            let acc = s.omega * s.omega * (r - q) - 2.0 * s.omega * q_dot;
-            q_dot += acc * dt;
-            q += q_dot * dt;
-            th_dot += (-(s.g / s.cable_length) * th - acc / s.cable_length) * dt;
-            th += th_dot * dt;
+            st.advance(path.position(law.l_at((k + 1) as f64 * law.dt)), law.dt, s);
         }
-        PlanStart { l: law.l_at(n as f64 * dt), theta: th, theta_dot: th_dot, q, q_dot, r, hold: 0.0, elapsed: nu }
+        PlanStart { l: law.l_at(n as f64 * law.dt), elapsed: nu, ..st }
     }
 
     /// The largest predicted swing from `from` s after the law ends to the end of its record.
