@@ -154,6 +154,9 @@ pub struct DrcPlus {
     still_since: f64,
     /// Time (s) the planned law was held for and has not made up yet.
     owed: f64,
+    /// The motion has started (ν reached 0 once). After a replan ν may go below 0 again
+    /// when DRC backs up; that is not the wait before the start.
+    started: bool,
     ended: bool,
     backoff: f64,
     tau_dot: f64,
@@ -182,7 +185,7 @@ impl DrcPlus {
         let (up, down) = (ramp(&cfg.shaper, true), ramp(&cfg.shaper_end, false));
         // The initial law; from here on `law` holds the one in force.
         let law = cfg.law.take();
-        Self { cfg, t0, l: -t0, law, nu: -t0, planned_at: t0, still_since: t0, owed: 0.0, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
+        Self { cfg, t0, l: -t0, law, nu: -t0, planned_at: t0, still_since: t0, owed: 0.0, started: false, ended: false, backoff: 0.0, tau_dot: 0.0, tau_end: None, up, down }
     }
 
     /// Replace the gains (the cable length changed).
@@ -195,7 +198,7 @@ impl DrcPlus {
     /// it is made up inside its next dwells, where the clock may run at twice the rate
     /// without the reference moving, so the law's timing against the swing is restored.
     pub fn hold(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
-        if self.law.is_some() && !self.ended && self.nu >= 0.0 {
+        if self.law.is_some() && !self.ended && self.started {
             self.owed += dt;
         }
         let l_end = path.end();
@@ -231,7 +234,7 @@ impl DrcPlus {
 
     /// Whether a planned law runs that can still be replanned (moving, not ended).
     pub fn replannable(&self) -> bool {
-        self.cfg.replan.is_some() && self.law.is_some() && !self.ended && self.nu >= 0.0
+        self.cfg.replan.is_some() && self.law.is_some() && !self.ended && self.started
     }
 
     /// How far (s) DRC has held the planned law back since it was planned.
@@ -293,9 +296,10 @@ impl DrcPlus {
     pub fn step(&mut self, t: f64, dt: f64, theta: Vector2<f64>, path: &PlannedPath) -> DrcOutput {
         let l_end = path.end();
         let (beta, limited);
-        if let (false, true) = (self.ended, self.nu < 0.0 && self.law.is_some()) {
+        if let (false, true) = (self.ended, !self.started && self.law.is_some()) {
             // Before the motion starts the reference waits at the start.
             self.nu += dt;
+            self.started = self.nu >= 0.0;
             self.l = self.nu.min(0.0);
             (beta, limited) = (Vector2::zeros(), false);
             self.tau_dot = 0.0;

@@ -259,6 +259,23 @@ proptest! {
     }
 }
 
+/// Regression (found by the property above): after a replan, DRC backing the new law's
+/// clock below 0 was taken for the wait before the motion, and the reference jumped back to
+/// the start of the path (31 mm of path deviation, 20° of swing, never completed).
+#[test]
+fn backing_up_after_a_replan_does_not_send_the_reference_to_the_start() {
+    let mut sc = Scenario::test1();
+    let pts = [(-0.12019939799609503, 0.12176753474026143), (0.1094095020363387, 0.014396288986947295), (0.0, 0.2362779961259632), (0.09032908977871436, -0.07294917239832431)];
+    sc.path = PlannedPath::Polyline(Polyline::with_axis_speed(pts.iter().map(|p| Vector2::new(p.0, p.1)).collect(), 0.08).unwrap());
+    sc.initial_theta = Vector2::new(-0.0188135883268267, -0.08731968135386511);
+    sc.controller.plus_completion_target = None;
+    let run = simulate(&sc, Controller::DrcPlus).unwrap();
+    let started = run.samples.iter().position(|s| s.l > 0.0).unwrap();
+    assert!(run.samples[started..].iter().all(|s| s.l > 0.0), "l went back to the start");
+    assert!(run.metrics.completion_s.is_some(), "{:?}", run.metrics);
+    assert!(run.metrics.path_dev_m <= m(&sc, Controller::Off).path_dev_m, "{:?}", run.metrics);
+}
+
 fn shaped(mut sc: Scenario) -> Scenario {
     sc.controller.plus_time_law = PlusTimeLaw::Shaped;
     sc
