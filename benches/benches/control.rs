@@ -89,6 +89,7 @@ fn drc_plus_planning(c: &mut Criterion) {
         approach_speed: 0.5,
         deadline: None,
         robustness: 0.0,
+        peak_target: None,
     };
     for (name, path) in
         [("test1", PlannedPath::Polyline(Polyline::test1())), ("test2", PlannedPath::FigureEight(FigureEight::test2()))]

@@ -167,7 +167,7 @@ impl Scenario {
                 plus_time_law: PlusTimeLaw::Planned,
                 plus_swing_weight: 0.1,
                 plus_vertex_dwell: None,
-                plus_approach_speed: 0.5,
+                plus_approach_speed: 0.01,
                 plus_completion_target: Some(1.4),
                 plus_robustness: 0.0,
                 plus_identify: true,

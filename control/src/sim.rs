@@ -194,8 +194,22 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             approach_speed: c.plus_approach_speed,
             deadline: c.plus_completion_target.map(|f| f * sc.path.end()),
             robustness: c.plus_robustness,
+            peak_target: None,
         };
         let tail = sc.residual_window + 2.0;
+        // What the plan alone and plain DRC would do in the believed model: the law is to
+        // swing less on the way than either, and the guard picks between them where no law
+        // ends in time.
+        let off = crate::timelaw::predict_outcome(&sc.path, &settings, None, sc.dt, sc.residual_window);
+        let with_drc = crate::timelaw::predict_outcome(&sc.path, &settings, Some(&cfg.drc), sc.dt, sc.residual_window);
+        let settings = crate::timelaw::LawSettings {
+            peak_target: Some(crate::timelaw::PeakTarget {
+                swing: off.max_swing.min(with_drc.max_swing),
+                latest: crate::sweep::COMPLETION_LIMIT * sc.path.end(),
+                drc: Some(cfg.drc),
+            }),
+            ..settings
+        };
         // The safety net: the law records the band a frequency error may take its swing to.
         let mut guard = crate::plus::Guard::new(meas_std, sc.path.end());
         let start = crate::timelaw::PlanStart::at_rest(&sc.path);
@@ -203,9 +217,6 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         let law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
         if law.duration() > guard.completion_cap {
             // No law ends in time: the plan alone or plain DRC, whichever the model prefers.
-            let drc = &cfg.drc;
-            let off = crate::timelaw::predict_outcome(&sc.path, &settings, None, sc.dt, sc.residual_window);
-            let with_drc = crate::timelaw::predict_outcome(&sc.path, &settings, Some(drc), sc.dt, sc.residual_window);
             guard.off_beats_drc = off.residual < with_drc.residual;
         }
         cfg.law = Some(law);

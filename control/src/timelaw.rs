@@ -30,22 +30,42 @@ use nalgebra::{DMatrix, DVector, Vector2, Vector4};
 
 /// Path-parameter step (s) of the fine grid on which `V(ω)` is summed.
 const FINE_DL: f64 = 0.005;
-/// Weight μ of `|V|²/2` (V scaled by the path length) when `V = 0` cannot be met: the
-/// steps then minimise it by least squares instead of diverging. At this weight an
-/// unreachable remainder costs more than any dwell once `|V| ≳ 1e-5`.
-const SOFTNESS: f64 = 1e5;
+/// Weight μ (s/rad²) of `|A|²/2`, `A = V · scale / h` the free swing's amplitude (rad) the
+/// law leaves, when `V = 0` cannot be met: the steps then minimise it by least squares
+/// instead of diverging. Weighing the swing, not `V`, makes the trade of dwell against
+/// residual the same on every path and cable: 0.01° left costs 20 ms of dwell.
+/// (On test1, `scale / h` = 0.27, this is the weight 1e5 on the scaled `V` it was tuned with.)
+const SOFTNESS_PER_RAD2: f64 = 1.34e6;
 /// Most solver steps in a replan.
 const REPLAN_ITERATIONS: usize = 150;
+/// A peak target is met with this margin: the law aims at 85 % of it, leaving the rest
+/// for the model's errors and DRC's corrections.
+const PEAK_MARGIN: f64 = 0.85;
+/// Largest swing weight (s/deg²) and the factor between the continuation's steps when the
+/// law has a peak target. The hinge penalises a mean over the whole path, so a corner's
+/// excess over a tenth of it needs weights of tens to be worth its dwell.
+const MAX_PEAK_WEIGHT: f64 = 100.0;
+const PEAK_WEIGHT_STEP: f64 = 3.0;
+/// Where, as fractions of the path, a law may hand over from plain DRC's motion to a plan
+/// (besides the vertices).
+const SPLICE_FRACTIONS: [f64; 3] = [0.25, 0.5, 0.75];
 /// Range (s/deg²) and steps of the swing-weight search when the law has a deadline.
 const MIN_SWING_WEIGHT: f64 = 0.01;
 const MAX_SWING_WEIGHT: f64 = 3.0;
 const WEIGHT_BISECTIONS: usize = 6;
-/// Spacing (s of path parameter) of the waits that slow the final approach.
-const APPROACH_DL: f64 = 0.005;
-/// The final approach lasts this many inner-loop time constants `1/ω_c`.
-const APPROACH_TIME_CONSTANTS: f64 = 4.0;
+/// Waits that slow the final approach, spread evenly over it: close enough (a few ms apart)
+/// that the platform sees a steady slow speed, not a staircase of hops.
+const APPROACH_STEPS: usize = 25;
+/// The final approach lasts this many inner-loop time constants `1/ω_c`: after the stop
+/// the platform's lag decays as (1 + ω_c t) e^{−ω_c t}, to 4 % in 5 of them.
+const APPROACH_TIME_CONSTANTS: f64 = 2.0;
+const MAX_APPROACH_TIME_CONSTANTS: f64 = 8.0;
+const APPROACH_LAG_SWING: f64 = 0.1 * std::f64::consts::PI / 180.0;
 /// Path-parameter spacing (s) of the points where the law may dwell.
 const DWELL_DL: f64 = 0.025;
+/// Residual (rad) a law may leave in the believed model without its plan being questioned:
+/// 0.05°, a fifth of the sensor's 4 mrad quantisation step.
+const RESIDUAL_TOLERANCE: f64 = 0.05 * std::f64::consts::PI / 180.0;
 
 /// What the planner trades and assumes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,6 +92,26 @@ pub struct LawSettings {
     /// ω(1 − r) and ω(1 + r) instead, so a cable-length error (h × (1 ± 2r), roughly) leaves
     /// little swing, for a longer law.
     pub robustness: f64,
+    /// Keep the predicted swing below this on the way, if the law can by `latest`.
+    pub peak_target: Option<PeakTarget>,
+}
+
+/// A bound on the swing the law predicts on the way: the swing above `PEAK_MARGIN × swing`
+/// is penalised (a hinge on the envelope instead of its mean square), and the swing weight
+/// is raised until the law's predicted peak is below `PEAK_MARGIN × swing`, as long as it
+/// still ends by `latest`. `drc-plus` sets `swing` to what plain DRC (or the plan alone)
+/// would swing in the same model ([`predict_outcome`]), so that it does not trade the
+/// swing on the way for the swing at the end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeakTarget {
+    /// The swing to stay below (rad).
+    pub swing: f64,
+    /// The latest end (s after the motion start) worth spending on it.
+    pub latest: f64,
+    /// Plain DRC's law. Where the planned law cannot keep below the target, the law may
+    /// start as plain DRC moves in the believed model (as dwells) and cancel what DRC leaves
+    /// over the rest of the path ([`TimeLaw::plan`]). `None`: the whole path is planned.
+    pub drc: Option<crate::drc::DrcConfig>,
 }
 
 impl LawSettings {
@@ -219,13 +259,124 @@ pub struct TimeLaw {
     pub residual_ratio: f64,
     /// The swing weight (s/deg²) it was planned with.
     pub swing_weight: f64,
+    /// The weight (s/deg² per swing period) of the swing above the peak target it was
+    /// planned with ([`PeakTarget`]).
+    pub hinge_weight: f64,
 }
 
 impl TimeLaw {
     /// Plan the law for the whole of `path`, from rest (see [`LawSettings`]), sampled every
     /// `dt` (s), with its nominal swing recorded for `tail` s past the end.
+    ///
+    /// With a peak target and plain DRC's law ([`PeakTarget::drc`]), a law that cannot keep
+    /// below the target competes with laws that run as plain DRC would up to a splice point
+    /// (each interior vertex and a quarter, half and three quarters of the path) and are
+    /// planned from the model's state there. The first that ends by the target's `latest`,
+    /// leaves no more residual, and swings no more than the target wins, the shortest of
+    /// them; if none swings that little, the one that swings least.
     pub fn plan(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64) -> Self {
-        Self::plan_from(path, settings, dt, tail, &PlanStart::at_rest(path))
+        let law = Self::plan_from(path, settings, dt, tail, &PlanStart::at_rest(path));
+        let Some(target @ PeakTarget { drc: Some(drc), .. }) = settings.peak_target else { return law };
+        let allowed = law.predicted_residual().max(RESIDUAL_TOLERANCE);
+        let fits = |l: &TimeLaw| l.duration() <= target.latest + 1e-9 && l.predicted_residual() <= allowed;
+        if fits(&law) && law.peak_swing() <= PEAK_MARGIN * target.swing {
+            return law;
+        }
+        // Rank: ends in time, then keeps below the target, then the shorter (below) or the
+        // lower peak (above).
+        let rank = |l: &TimeLaw| {
+            let below = l.peak_swing() <= target.swing;
+            (!fits(l), !below, if below { l.duration() } else { l.peak_swing() })
+        };
+        let mut best = law;
+        for l_s in Self::splice_points(path) {
+            let Some(spliced) = Self::after_drc(path, settings, dt, tail, &drc, l_s) else { continue };
+            if rank(&spliced).partial_cmp(&rank(&best)) == Some(std::cmp::Ordering::Less) {
+                best = spliced;
+            }
+        }
+        best
+    }
+
+    /// Where a law may hand over from plain DRC's motion to a plan: the interior vertices
+    /// and a quarter, half and three quarters of the path.
+    fn splice_points(path: &PlannedPath) -> Vec<f64> {
+        let end = path.end();
+        let mut at: Vec<f64> = SPLICE_FRACTIONS.iter().map(|f| f * end).collect();
+        if let PlannedPath::Polyline(p) = path {
+            let k = p.knots();
+            at.extend(k[1..k.len() - 1].iter().copied());
+        }
+        at.sort_by(f64::total_cmp);
+        at.dedup_by(|a, b| (*a - *b).abs() < DWELL_DL);
+        at
+    }
+
+    /// The law that runs as plain DRC would in the believed model up to `l_s` (its delay
+    /// as dwells on the `DWELL_DL` grid, and the vertex stops), planned from the model's
+    /// state there to the end. `None` if DRC never gets to `l_s`.
+    fn after_drc(
+        path: &PlannedPath,
+        settings: &LawSettings,
+        dt: f64,
+        tail: f64,
+        drc: &crate::drc::DrcConfig,
+        l_s: f64,
+    ) -> Option<Self> {
+        // DRC's delay, binned on the grid; speed-ups (negative delay) are carried forward.
+        let mut model = PlanStart::at_rest(path);
+        let mut law = crate::drc::Drc::new(*drc, 0.0);
+        let bins = (l_s / DWELL_DL).ceil() as usize;
+        let mut delay = vec![0.0; bins.max(1)];
+        let (mut l, mut reached) = (0.0f64, false);
+        for _ in 0..((4.0 * path.end()) / dt).ceil() as usize {
+            let next = law.step(dt, model.theta, path).l.clamp(l, l + dt).min(l_s);
+            let j = ((l / DWELL_DL) as usize).min(delay.len() - 1);
+            delay[j] += dt - (next - l);
+            l = next;
+            model.advance(path.position(l), dt, settings);
+            if l >= l_s - 1e-12 {
+                reached = true;
+                break;
+            }
+        }
+        if !reached {
+            return None;
+        }
+        let mut dwells = Vec::new();
+        let mut carry = 0.0;
+        for (j, d) in delay.iter().enumerate() {
+            carry += d;
+            if carry > 1e-6 {
+                dwells.push((j as f64 * DWELL_DL, carry));
+                carry = 0.0;
+            }
+        }
+        if let PlannedPath::Polyline(p) = path {
+            let k = p.knots();
+            dwells.extend(k[1..k.len() - 1].iter().filter(|v| **v < l_s).map(|v| (*v, settings.vertex_dwell.max(0.0))));
+        }
+        // The model's state when that motion reaches l_s, and the plan from there.
+        let first = Self::from_dwells(0.0, path.end(), dwells.clone(), dt, 0.0);
+        let nu_s = first.clock_at(l_s);
+        let n = (nu_s / dt).round() as usize;
+        let mut start = PlanStart::at_rest(path);
+        for k in 0..n {
+            start.advance(path.position(first.l_at((k + 1) as f64 * dt)), dt, settings);
+        }
+        let start = PlanStart { l: first.l_at(n as f64 * dt), elapsed: n as f64 * dt, ..start };
+        let rest = Self::plan_from(path, settings, dt, tail, &start);
+        dwells.retain(|d| d.0 < start.l - 1e-9);
+        dwells.extend(rest.dwells().iter().copied());
+        let mut law = Self::from_dwells(0.0, path.end(), dwells, dt, rest.residual_ratio).nominal_swing(
+            path,
+            settings,
+            &PlanStart::at_rest(path),
+            tail,
+        );
+        law.swing_weight = rest.swing_weight;
+        law.hinge_weight = rest.hinge_weight;
+        Some(law)
     }
 
     /// Plan the rest of `path` from `start`. With a deadline, time
@@ -245,27 +396,38 @@ impl TimeLaw {
         start: &PlanStart,
         warm: Option<&[(f64, f64)]>,
     ) -> Self {
-        let Some(deadline) = settings.deadline else {
-            return Self::plan_weighted(
-                path,
-                settings,
-                dt,
-                tail,
-                start,
-                warm.map(|d| (d, false)),
-                settings.swing_weight,
-            );
+        // A law for a swing weight (mean square) and a hinge weight (above the peak target).
+        let weighted = |w: f64, hinge_w: f64, warm: Option<&[(f64, f64)]>| {
+            Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), w, hinge_w)
         };
-        let available = deadline - start.elapsed;
+        // With a peak target the swing weight weighs the swing above it (a hinge) instead
+        // of the mean square: below the target, swing costs nothing.
+        let hinged = |w: f64, warm: Option<&[(f64, f64)]>| weighted(0.0, w, warm);
         let plan = |w: f64, warm: Option<&[(f64, f64)]>| {
-            Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), w)
+            if settings.peak_target.is_some() {
+                hinged(w, warm)
+            } else {
+                weighted(w, 0.0, warm)
+            }
         };
         let base = plan(settings.swing_weight, warm);
+        if let Some(target) = settings.peak_target {
+            // The fastest law (no swing weight) may still keep below the target by the
+            // deadline where the base does not.
+            let fastest = plan(0.0, Some(base.dwells()));
+            return Self::plan_for_peak(fastest, base, settings, start, target, &hinged);
+        }
+        let Some(deadline) = settings.deadline else { return base };
+        let available = deadline - start.elapsed;
         if base.duration() > available || settings.swing_weight >= MAX_SWING_WEIGHT {
             return base;
         }
+        // A heavier swing weight buys less swing on the way, never more at the end: a law
+        // whose predicted residual exceeds the base's (or the tolerance) does not count.
+        let allowed = base.predicted_residual().max(RESIDUAL_TOLERANCE);
+        let fits = |law: &TimeLaw| law.duration() <= available && law.predicted_residual() <= allowed;
         let heavy = plan(MAX_SWING_WEIGHT, Some(base.dwells()));
-        if heavy.duration() <= available {
+        if fits(&heavy) {
             return heavy;
         }
         let (mut lo, mut hi, mut best) =
@@ -273,13 +435,58 @@ impl TimeLaw {
         for _ in 0..WEIGHT_BISECTIONS {
             let mid = 0.5 * (lo + hi);
             let law = plan(mid.exp(), Some(best.dwells()));
-            if law.duration() <= available {
+            if fits(&law) {
                 (lo, best) = (mid, law);
             } else {
                 hi = mid;
             }
         }
         best
+    }
+
+    /// The law for a peak target: the swing weight is raised by continuation (each solve
+    /// warm-started from the last, so the solver stays near `V = 0`) from `base`'s. Of the
+    /// laws that leave no more residual than the tolerance (or `base`), the first wins that
+    /// keeps below the margin's bound by the deadline, else below the target itself by the
+    /// deadline, else the same two by `latest`; otherwise the lowest peak that ends by
+    /// `latest`; otherwise `base`.
+    fn plan_for_peak(
+        fastest: TimeLaw,
+        base: TimeLaw,
+        settings: &LawSettings,
+        start: &PlanStart,
+        target: PeakTarget,
+        plan: &dyn Fn(f64, Option<&[(f64, f64)]>) -> TimeLaw,
+    ) -> Self {
+        let bound = PEAK_MARGIN * target.swing;
+        let allowed = base.predicted_residual().max(RESIDUAL_TOLERANCE);
+        let latest = target.latest - start.elapsed;
+        let deadline = settings.deadline.map_or(latest, |d| (d - start.elapsed).min(latest));
+        let fits = |law: &TimeLaw, by: f64| law.duration() <= by + 1e-9 && law.predicted_residual() <= allowed;
+        if fits(&base, deadline) && base.peak_swing() <= bound {
+            return base;
+        }
+        let mut laws = vec![fastest, base];
+        let mut w = settings.swing_weight.max(MIN_SWING_WEIGHT);
+        while w < MAX_PEAK_WEIGHT {
+            w = (w * PEAK_WEIGHT_STEP).min(MAX_PEAK_WEIGHT);
+            let law = plan(w, Some(laws[laws.len() - 1].dwells()));
+            let (done, late) = (law.peak_swing() <= bound, law.duration() > latest);
+            laws.push(law);
+            if done || late {
+                break;
+            }
+        }
+        let below = |by: f64, swing: f64| laws.iter().position(|l| fits(l, by) && l.peak_swing() <= swing);
+        let first =
+            below(deadline, bound).or_else(|| below(deadline, target.swing)).or_else(|| below(latest, target.swing));
+        if let Some(k) = first {
+            return laws.swap_remove(k);
+        }
+        let lowest = (0..laws.len())
+            .filter(|&k| fits(&laws[k], latest))
+            .min_by(|&a, &b| laws[a].peak_swing().total_cmp(&laws[b].peak_swing()));
+        laws.swap_remove(lowest.unwrap_or(1))
     }
 
     /// Replan the rest of this law from `start` (its clock at `nu`). `quick`: one
@@ -298,7 +505,16 @@ impl TimeLaw {
     ) -> Self {
         let rest = self.remaining_dwells(nu);
         if quick {
-            Self::plan_weighted(path, settings, self.dt, tail, start, Some((&rest, true)), self.swing_weight)
+            Self::plan_weighted(
+                path,
+                settings,
+                self.dt,
+                tail,
+                start,
+                Some((&rest, true)),
+                self.swing_weight,
+                self.hinge_weight,
+            )
         } else {
             Self::plan_from_warm(path, settings, self.dt, tail, start, Some(&rest))
         }
@@ -312,10 +528,10 @@ impl TimeLaw {
         start: &PlanStart,
         warm: Option<(&[(f64, f64)], bool)>,
         swing_weight: f64,
+        hinge_weight: f64,
     ) -> Self {
         let wn = settings.wn();
         let l0 = start.l.clamp(0.0, path.end());
-        let cells = Cells::new(path, l0);
         // Dwell candidates: now, the grid after now, and the vertices after now.
         let mut candidates: Vec<(f64, f64)> = vec![(l0, start.hold.max(0.0))];
         candidates.extend(
@@ -331,19 +547,27 @@ impl TimeLaw {
             );
         }
         // The final approach at reduced speed: the platform lags the reference by 2v/ω_c,
-        // and arriving at full speed would leave that lag as swing when l reaches L. Short
-        // fixed waits every APPROACH_DL make the approach last APPROACH_TIME_CONSTANTS / ω_c.
+        // and arriving at full speed would leave that lag over h as swing when l reaches L
+        // (the residual counts from then). The approach lasts APPROACH_TIME_CONSTANTS / ω_c,
+        // with fixed waits spread over it.
         if settings.approach_speed > 0.0 && settings.approach_speed < 1.0 {
-            let time = APPROACH_TIME_CONSTANTS / settings.omega;
+            let v_end = path.beta(path.end() - 1e-9).norm();
+            let lag_swing = 2.0 * v_end / settings.omega / settings.cable_length;
+            let k = (0..=(2.0 * MAX_APPROACH_TIME_CONSTANTS) as usize)
+                .map(|i| 0.5 * i as f64)
+                .find(|k| lag_swing * (1.0 + k) * (-k).exp() <= APPROACH_LAG_SWING)
+                .unwrap_or(MAX_APPROACH_TIME_CONSTANTS);
+            let time = k.max(APPROACH_TIME_CONSTANTS) / settings.omega;
             let len = time * settings.approach_speed;
             let from = path.end() - len;
             candidates.retain(|c| c.0 < from || c.0 == l0);
-            let n = (len / APPROACH_DL).ceil().max(1.0) as usize;
+            let n = APPROACH_STEPS;
             let wait = (time - len) / n as f64;
             candidates.extend((0..n).map(|i| (from + len * i as f64 / n as f64, wait)).filter(|c| c.0 > l0 + 1e-9));
         }
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
         let (at, lower): (Vec<f64>, Vec<f64>) = candidates.into_iter().unzip();
+        let cells = Cells::new(path, l0, &at);
         let at_freq = |f: f64| {
             // The same start seen by a pendulum f times as fast (cable length h/f²).
             let s = LawSettings { cable_length: settings.cable_length / (f * f), ..*settings };
@@ -357,7 +581,21 @@ impl TimeLaw {
         // The envelope |P| · scale / h is the swing amplitude (rad); the weight is per deg².
         let weight =
             swing_weight * (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
-        let problem = Problem { cells: &cells, at: &at, lower: &lower, nominal: at_freq(1.0), robust, weight };
+        let softness = SOFTNESS_PER_RAD2 * (cells.scale / settings.cable_length).powi(2);
+        // The envelope's hinge, in units of the scaled sums (amplitude × h / scale).
+        let hinge = settings.peak_target.map_or(0.0, |t| PEAK_MARGIN * t.swing * settings.cable_length / cells.scale);
+        let per_deg2 = (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
+        let problem = Problem {
+            cells: &cells,
+            at: &at,
+            lower: &lower,
+            nominal: at_freq(1.0),
+            robust,
+            weight,
+            softness,
+            hinge_weight: if hinge > 0.0 { hinge_weight * per_deg2 } else { 0.0 },
+            hinge,
+        };
         let quick = warm.is_some_and(|w| w.1);
         let warm_start: Option<Vec<f64>> = warm.map(|(w, _)| {
             // Each old dwell goes to the nearest candidate at or after it.
@@ -375,7 +613,7 @@ impl TimeLaw {
         let consider = |best: &mut Option<(f64, Vec<f64>, f64)>, dwell: Vec<f64>| {
             let ev = problem.evaluate(&dwell);
             let ratio = ev.v.norm();
-            let merit = dwell.iter().sum::<f64>() + weight * ev.envelope + 0.5 * SOFTNESS * ev.v.norm_squared();
+            let merit = dwell.iter().sum::<f64>() + ev.envelope + 0.5 * softness * ev.v.norm_squared();
             if best.as_ref().is_none_or(|b| merit < b.0) {
                 *best = Some((merit, dwell, ratio));
             }
@@ -383,7 +621,8 @@ impl TimeLaw {
         let left_rad = |ratio: f64| ratio * cells.scale / settings.cable_length;
         if let Some(w) = warm_start {
             consider(&mut best, w.clone());
-            consider(&mut best, problem.solve(w, 0.05, if quick { REPLAN_ITERATIONS } else { 600 }));
+            let sol = problem.solve(w, 0.05, if quick { REPLAN_ITERATIONS } else { 600 });
+            consider(&mut best, sol);
         }
         if !quick && best.as_ref().is_none_or(|b| left_rad(b.2) > 0.05f64.to_radians()) {
             for (start, rho) in [(0.005, 0.05), (0.002, 0.02), (0.01, 0.1)] {
@@ -395,6 +634,7 @@ impl TimeLaw {
             at.iter().zip(&dwell).filter(|(_, d)| **d > 1e-6).map(|(p, d)| (*p, *d)).collect();
         let mut law = Self::from_dwells(l0, path.end(), dwells, dt, ratio).nominal_swing(path, settings, start, tail);
         law.swing_weight = swing_weight;
+        law.hinge_weight = hinge_weight;
         law
     }
 
@@ -420,7 +660,17 @@ impl TimeLaw {
                 (l0 + nu - shift).min(l_end)
             })
             .collect();
-        Self { dt, l, theta: Vec::new(), band: Vec::new(), peak: 0.0, dwells, residual_ratio, swing_weight: 0.0 }
+        Self {
+            dt,
+            l,
+            theta: Vec::new(),
+            band: Vec::new(),
+            peak: 0.0,
+            dwells,
+            residual_ratio,
+            swing_weight: 0.0,
+            hinge_weight: 0.0,
+        }
     }
 
     /// Clock time (s) at which the law reaches `L`.
@@ -531,6 +781,14 @@ impl TimeLaw {
         self.peak
     }
 
+    /// The largest swing (rad) the law predicts from the moment `l` reaches `L` to the end
+    /// of its record: DESIGN.md's residual, in the believed model. This counts the swing
+    /// while the platform still catches up with the reference, which `V(ω) = 0` does not.
+    pub fn predicted_residual(&self) -> f64 {
+        let k0 = self.l.len() - 1;
+        self.theta.get(k0..).unwrap_or(&[]).iter().map(|t| t.norm()).fold(0.0, f64::max)
+    }
+
     /// The predicted swing at clock time `ν` (rad); zero past what was recorded.
     pub fn theta_at(&self, nu: f64) -> Vector2<f64> {
         let (k, f) = self.index(nu);
@@ -547,17 +805,24 @@ struct Cells {
     b: Vec<Vector2<f64>>,
     mid: Vec<f64>,
     scale: f64,
+    /// The grid's step before the splits (s): the weight of one cell in the envelope.
+    dl: f64,
 }
 
 impl Cells {
-    /// Cells over `[l0, L]`; `mid` are path parameters, `scale` the whole path's length.
-    fn new(path: &PlannedPath, l0: f64) -> Self {
+    /// Cells over `[l0, L]`, about `FINE_DL` long and split at every dwell point in
+    /// `breaks`, so that a dwell delays whole cells: a dwell inside a cell would delay part
+    /// of it in the law and all or none of it in the sums, an error of up to a cell's
+    /// displacement per dwell. `mid` are path parameters, `scale` the whole path's length.
+    fn new(path: &PlannedPath, l0: f64, breaks: &[f64]) -> Self {
         let len = (path.end() - l0).max(0.0);
         let n = (len / FINE_DL).ceil().max(1.0) as usize;
-        let dl = len / n as f64;
-        let at = |k: usize| l0 + k as f64 * dl;
-        let b: Vec<Vector2<f64>> = (0..n).map(|k| path.position(at(k + 1)) - path.position(at(k))).collect();
-        let mid = (0..n).map(|k| l0 + (k as f64 + 0.5) * dl).collect();
+        let mut edges: Vec<f64> = (0..=n).map(|k| l0 + len * k as f64 / n as f64).collect();
+        edges.extend(breaks.iter().copied().filter(|b| *b > l0 && *b < l0 + len));
+        edges.sort_by(f64::total_cmp);
+        edges.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let b: Vec<Vector2<f64>> = edges.windows(2).map(|w| path.position(w[1]) - path.position(w[0])).collect();
+        let mid = edges.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         let m = 512;
         let scale = (0..m)
             .map(|k| {
@@ -567,7 +832,7 @@ impl Cells {
             })
             .sum::<f64>()
             .max(1e-12);
-        Self { l0, b, mid, scale }
+        Self { l0, b, mid, scale, dl: len / n as f64 }
     }
 }
 
@@ -602,6 +867,12 @@ struct Problem<'a> {
     nominal: (f64, Vector4<f64>),
     robust: Vec<(f64, Vector4<f64>)>,
     weight: f64,
+    /// μ of `|V|²/2` (V scaled by the path length), from [`SOFTNESS_PER_RAD2`].
+    softness: f64,
+    /// Weight of the hinge penalty, per deg² of excess per swing period.
+    hinge_weight: f64,
+    /// The hinge (scaled sums): only the envelope above it counts in that penalty.
+    hinge: f64,
 }
 
 impl Problem<'_> {
@@ -641,7 +912,7 @@ impl Problem<'_> {
         let v = acc;
         // The swing also persists through a dwell: dwell j counts as δ_j / dl cells at the sum
         // Q_j reached before it.
-        let dl = cells.mid.get(1).map_or(1.0, |m1| m1 - cells.mid[0]);
+        let dl = cells.dl;
         let before: Vec<Vector4<f64>> = {
             let mut k = 0;
             candidates
@@ -658,28 +929,62 @@ impl Problem<'_> {
                 })
                 .collect()
         };
-        let weight_sum = n as f64 + dwell.iter().sum::<f64>() / dl;
-        let envelope = (partial.iter().map(|p| p.norm_squared()).sum::<f64>()
-            + before.iter().zip(dwell).map(|(q, d)| q.norm_squared() * d / dl).sum::<f64>())
-            / weight_sum;
         // −iω z as a real pair: (re, im) → (ω im, −ω re).
         let rot = |z: Vector4<f64>| Vector4::new(z[1], -z[0], z[3], -z[2]) * wn;
         let mut jac = vec![Vector4::zeros(); m];
-        let mut envelope_grad = vec![0.0; m];
-        let (mut suffix_t, mut suffix_p) = (Vector4::zeros(), Vector4::zeros());
-        let mut k = n;
-        for jj in (0..m).rev() {
-            while k > 0 && cells.mid[k - 1] >= candidates[jj] {
-                k -= 1;
-                suffix_t += terms[k];
-                suffix_p += partial[k];
+        {
+            let mut suffix_t = Vector4::zeros();
+            let mut k = n;
+            for jj in (0..m).rev() {
+                while k > 0 && cells.mid[k - 1] >= candidates[jj] {
+                    k -= 1;
+                    suffix_t += terms[k];
+                }
+                jac[jj] = rot(suffix_t);
             }
-            jac[jj] = rot(suffix_t);
-            // dP_i/dδ_j = −iω (P_i − Q_j) for every sum after dwell j: d Σ|P_i|²/dδ_j =
-            // 2 Q_j · rot(Σ_i P_i). The mean's denominator grows by 1/dl.
-            let q = before[jj];
-            envelope_grad[jj] = (2.0 * q.dot(&rot(suffix_p)) + q.norm_squared() / dl - envelope / dl) / weight_sum;
-            suffix_p += before[jj] * dwell[jj] / dl;
+        }
+        // The envelope penalty E(c) of the sums, with its gradient: the mean of f(P) =
+        // (|P| − c)₊² over the motion (c = 0: the mean square), or with `per_period` their
+        // sum per swing period, so that a short excess (a corner) weighs as much on a long
+        // path. ∇f = g(P) P with g = 2 (1 − c/|P|)₊. dP_i/dδ_j = −iω (P_i − Q_j) for every
+        // sum after dwell j, so d Σ f(P_i)/dδ_j = Q_j · rot(Σ_i g_i P_i); a mean's
+        // denominator grows by 1/dl.
+        let penalty = |c: f64, per_period: bool| -> (f64, Vec<f64>) {
+            let (weight_sum, growing) = if per_period {
+                (std::f64::consts::TAU / wn / dl, 0.0)
+            } else {
+                (n as f64 + dwell.iter().sum::<f64>() / dl, 1.0)
+            };
+            let f = |p: &Vector4<f64>| {
+                let e = (p.norm() - c).max(0.0);
+                e * e
+            };
+            let g = |p: &Vector4<f64>| if c == 0.0 { 2.0 } else { 2.0 * (1.0 - c / p.norm().max(1e-300)).max(0.0) };
+            let e = (partial.iter().map(f).sum::<f64>()
+                + before.iter().zip(dwell).map(|(q, d)| f(q) * d / dl).sum::<f64>())
+                / weight_sum;
+            let mut grad = vec![0.0; m];
+            let mut suffix_p = Vector4::zeros();
+            let mut k = n;
+            for jj in (0..m).rev() {
+                while k > 0 && cells.mid[k - 1] >= candidates[jj] {
+                    k -= 1;
+                    suffix_p += partial[k] * g(&partial[k]);
+                }
+                let q = before[jj];
+                grad[jj] = (q.dot(&rot(suffix_p)) + f(&q) / dl - growing * e / dl) / weight_sum;
+                suffix_p += q * (g(&q) * dwell[jj] / dl);
+            }
+            (e, grad)
+        };
+        // The weighted mean square, plus the weighted hinge above `hinge`.
+        let (e_ms, g_ms) = penalty(0.0, false);
+        let mut envelope = self.weight * e_ms;
+        let mut envelope_grad: Vec<f64> = g_ms.iter().map(|g| self.weight * g).collect();
+        if self.hinge_weight > 0.0 {
+            let (e_h, g_h) = penalty(self.hinge, true);
+            envelope += self.hinge_weight * e_h;
+            envelope_grad.iter_mut().zip(&g_h).for_each(|(g, h)| *g += self.hinge_weight * h);
         }
         Sums { v, jac, envelope, envelope_grad }
     }
@@ -690,13 +995,14 @@ impl Problem<'_> {
     /// `ω D` is still close to linear. Returns the dwells and `|V|`.
     fn solve(&self, mut dwell: Vec<f64>, rho: f64, iterations: usize) -> Vec<f64> {
         const MAX_STEP: f64 = 0.05;
-        let (lower, weight) = (self.lower, self.weight);
+        const TRUST_SHRINKS: usize = 3;
+        let (lower, softness) = (self.lower, self.softness);
         let m = dwell.len();
         // Stop once the merit (cost + μ|V|²/2) has not improved by 0.1 ms in 30 steps.
         let (mut best_merit, mut since) = (f64::INFINITY, 0);
         for _ in 0..iterations {
             let ev = self.evaluate(&dwell);
-            let merit = dwell.iter().sum::<f64>() + weight * ev.envelope + 0.5 * SOFTNESS * ev.v.norm_squared();
+            let merit = dwell.iter().sum::<f64>() + ev.envelope + 0.5 * softness * ev.v.norm_squared();
             if merit < best_merit - 1e-4 {
                 (best_merit, since) = (merit, 0);
             } else {
@@ -705,34 +1011,53 @@ impl Problem<'_> {
                     break;
                 }
             }
-            let cost: Vec<f64> = ev.envelope_grad.iter().map(|g| 1.0 + weight * g).collect();
-            let mut free = vec![true; m];
-            let mut step = vec![0.0; m];
-            for _pass in 0..8 {
-                let rows = ev.v.len();
-                let mut jjt = DMatrix::zeros(rows, rows);
-                let mut jc = DVector::zeros(rows);
-                for j in (0..m).filter(|&j| free[j]) {
-                    jjt += &ev.jac[j] * ev.jac[j].transpose();
-                    jc += &ev.jac[j] * cost[j];
-                }
-                // Δ_j = −ρ (c_j + J_jᵀ ν), with ν from (ρ J_F J_Fᵀ + I/μ) ν = V − ρ J_F c_F: the
-                // step of cᵀΔ + |Δ|²/2ρ + μ|V + JΔ|²/2.
-                let Some(inv) = (jjt * rho + DMatrix::identity(rows, rows) / SOFTNESS).try_inverse() else { break };
-                let nu = inv * (&ev.v - jc * rho);
-                let mut changed = false;
-                for j in 0..m {
-                    step[j] = if free[j] { -rho * (cost[j] + ev.jac[j].dot(&nu)) } else { 0.0 };
-                    // A dwell at its lower bound that would go below stays there.
-                    if free[j] && dwell[j] <= lower[j] && step[j] < 0.0 {
-                        free[j] = false;
-                        step[j] = 0.0;
-                        changed = true;
+            let cost: Vec<f64> = ev.envelope_grad.iter().map(|g| 1.0 + g).collect();
+            let step_for = |rho: f64| -> Vec<f64> {
+                let mut free = vec![true; m];
+                let mut step = vec![0.0; m];
+                for _pass in 0..8 {
+                    let rows = ev.v.len();
+                    let mut jjt = DMatrix::zeros(rows, rows);
+                    let mut jc = DVector::zeros(rows);
+                    for j in (0..m).filter(|&j| free[j]) {
+                        jjt += &ev.jac[j] * ev.jac[j].transpose();
+                        jc += &ev.jac[j] * cost[j];
+                    }
+                    // Δ_j = −ρ (c_j + J_jᵀ ν), with ν from (ρ J_F J_Fᵀ + I/μ) ν = V − ρ J_F c_F:
+                    // the step of cᵀΔ + |Δ|²/2ρ + μ|V + JΔ|²/2.
+                    let Some(inv) = (jjt * rho + DMatrix::identity(rows, rows) / softness).try_inverse() else {
+                        break;
+                    };
+                    let nu = inv * (&ev.v - jc * rho);
+                    let mut changed = false;
+                    for j in 0..m {
+                        step[j] = if free[j] { -rho * (cost[j] + ev.jac[j].dot(&nu)) } else { 0.0 };
+                        // A dwell at its lower bound that would go below stays there.
+                        if free[j] && dwell[j] <= lower[j] && step[j] < 0.0 {
+                            free[j] = false;
+                            step[j] = 0.0;
+                            changed = true;
+                        }
+                    }
+                    if !changed {
+                        break;
                     }
                 }
-                if !changed {
+                step
+            };
+            // A step too long for the linearisation shrinks ρ (the cost's share) first, so
+            // that the correction of V is kept whole: cutting the whole step instead lets
+            // a heavy swing weight walk the dwells off V = 0.
+            let size_of = |step: &[f64]| step.iter().map(|s| s.abs()).sum::<f64>();
+            let mut r = rho;
+            let mut step = step_for(r);
+            for _ in 0..TRUST_SHRINKS {
+                let size = size_of(&step);
+                if size <= MAX_STEP {
                     break;
                 }
+                r *= MAX_STEP / size;
+                step = step_for(r);
             }
             let size: f64 = step.iter().map(|s| s.abs()).sum();
             let scale = if size > MAX_STEP { MAX_STEP / size } else { 1.0 };
@@ -762,6 +1087,7 @@ mod tests {
             approach_speed: 0.5,
             deadline: None,
             robustness: 0.0,
+            peak_target: None,
         }
     }
 
@@ -824,8 +1150,8 @@ mod tests {
             let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
             for nu in [0.3, 1.05, 1.19, 1.25, 1.7, 2.5, 3.3] {
                 let st = state_at(&law, &path, &s, nu);
-                let cells = Cells::new(&path, st.l.max(0.0));
                 let (at, d): (Vec<f64>, Vec<f64>) = law.remaining_dwells(nu).into_iter().unzip();
+                let cells = Cells::new(&path, st.l.max(0.0), &at);
                 let lower = vec![0.0; at.len()];
                 let p0 = st.equivalent_sum(&s) / cells.scale;
                 let pr = Problem {
@@ -835,6 +1161,9 @@ mod tests {
                     nominal: (s.wn(), p0),
                     robust: Vec::new(),
                     weight: 0.0,
+                    softness: SOFTNESS_PER_RAD2,
+                    hinge_weight: 0.0,
+                    hinge: 0.0,
                 };
                 let v = pr.evaluate(&d).v.norm();
                 assert!(v < 2e-3, "L {} ν {nu}: |V| {v:.2e}, |p0| {:.2e}", path.end(), p0.norm());
@@ -864,7 +1193,7 @@ mod tests {
     #[test]
     fn gradients_match_finite_differences() {
         let path = PlannedPath::Polyline(Polyline::test1());
-        let cells = Cells::new(&path, 0.0);
+        let cells = Cells::new(&path, 0.0, &[]);
         let at: Vec<f64> = (1..12).map(|j| j as f64 * 0.25).collect();
         let lower = vec![0.0; at.len()];
         let pr = Problem {
@@ -874,6 +1203,9 @@ mod tests {
             nominal: (3.2, Vector4::zeros()),
             robust: Vec::new(),
             weight: 0.0,
+            softness: SOFTNESS_PER_RAD2,
+            hinge_weight: 0.0,
+            hinge: 0.0,
         };
         let dwell: Vec<f64> = (0..11).map(|j| 0.05 * (j % 3) as f64).collect();
         let ev = pr.evaluate(&dwell);
