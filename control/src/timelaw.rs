@@ -46,6 +46,10 @@ const PEAK_MARGIN: f64 = 0.85;
 /// excess over a tenth of it needs weights of tens to be worth its dwell.
 const MAX_PEAK_WEIGHT: f64 = 100.0;
 const PEAK_WEIGHT_STEP: f64 = 3.0;
+/// With a peak target, the mean square of the swing still weighs this much (s/deg²): a law
+/// that swings at the target all the way is fragile, since DRC holding it back puts its
+/// predicted swing out of step with the real one.
+const HINGED_MEAN_SQUARE_WEIGHT: f64 = 0.02;
 /// Where, as fractions of the path, a law may hand over from plain DRC's motion to a plan
 /// (besides the vertices).
 const SPLICE_FRACTIONS: [f64; 3] = [0.25, 0.5, 0.75];
@@ -402,7 +406,7 @@ impl TimeLaw {
         };
         // With a peak target the swing weight weighs the swing above it (a hinge) instead
         // of the mean square: below the target, swing costs nothing.
-        let hinged = |w: f64, warm: Option<&[(f64, f64)]>| weighted(0.0, w, warm);
+        let hinged = |w: f64, warm: Option<&[(f64, f64)]>| weighted(HINGED_MEAN_SQUARE_WEIGHT, w, warm);
         let plan = |w: f64, warm: Option<&[(f64, f64)]>| {
             if settings.peak_target.is_some() {
                 hinged(w, warm)
