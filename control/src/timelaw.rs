@@ -275,9 +275,9 @@ impl TimeLaw {
     /// With a peak target and plain DRC's law ([`PeakTarget::drc`]), a law that cannot keep
     /// below the target competes with laws that run as plain DRC would up to a splice point
     /// (each interior vertex and a quarter, half and three quarters of the path) and are
-    /// planned from the model's state there. The first that ends by the target's `latest`,
-    /// leaves no more residual, and swings no more than the target wins, the shortest of
-    /// them; if none swings that little, the one that swings least.
+    /// planned from the model's state there. A law that leaves no more residual wins over
+    /// one that leaves more, then one that ends by the target's `latest`, then one that
+    /// swings no more than the target; the shortest of those, or the one that swings least.
     pub fn plan(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64) -> Self {
         let law = Self::plan_from(path, settings, dt, tail, &PlanStart::at_rest(path));
         let Some(target @ PeakTarget { drc: Some(drc), .. }) = settings.peak_target else { return law };
@@ -286,11 +286,12 @@ impl TimeLaw {
         if fits(&law) && law.peak_swing() <= PEAK_MARGIN * target.swing {
             return law;
         }
-        // Rank: ends in time, then keeps below the target, then the shorter (below) or the
-        // lower peak (above).
+        // Rank: leaves no more residual, then ends in time, then keeps below the target,
+        // then the shorter (below) or the lower peak (above).
         let rank = |l: &TimeLaw| {
             let below = l.peak_swing() <= target.swing;
-            (!fits(l), !below, if below { l.duration() } else { l.peak_swing() })
+            let settles = l.predicted_residual() <= allowed;
+            (!settles, !fits(l), !below, if below { l.duration() } else { l.peak_swing() })
         };
         let mut best = law;
         for l_s in Self::splice_points(path) {

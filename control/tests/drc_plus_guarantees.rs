@@ -115,11 +115,10 @@ const CASES: u64 = 12;
 
 /// The seeded family: every case keeps the hard properties; the goals only part of the
 /// family meets are counted, so that a regression shows. Measured on seeds 0–11: max swing
-/// ≤ drc's in 11 of 12 (seed 0, a slow path with two reversals and the length 13.5 % off,
-/// swings 1.39° against DRC's 0.80°); completion ≤ 2× in 10 (seed 2: a 1.7 s move whose
-/// cancelling law takes 2.34×; seed 4: 0.47 s of plan on a 1.6 m cable, handed to plain
-/// DRC, whose own is 2.17×); residual ≤ 0.3° in 7 (README: short moves, and swings of
-/// 5–30° where the linear model's cancellation leaves 0.6–1°).
+/// ≤ drc's and off's in all 12; completion ≤ 2× in 10 (seed 2: a 1.7 s move whose
+/// cancelling law takes 2.09×; seed 4: 0.47 s of plan on a 1.6 m cable, handed to plain
+/// DRC, whose own is 2.17×); residual ≤ 0.3° in 10 (seed 4, and seed 6: 0.35° with the
+/// length 11 % off, where DRC leaves 1.3°).
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
     let all = rows(0..CASES);
@@ -130,7 +129,7 @@ fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
     let completion_ok = count(&|r| r.verdict().completion);
     let goal_ok = count(&|r| r.verdict().residual_goal);
     assert!(
-        max_ok >= 11 && completion_ok >= 10 && goal_ok >= 7,
+        max_ok >= 12 && completion_ok >= 10 && goal_ok >= 10,
         "max {max_ok}, completion {completion_ok}, 0.3° {goal_ok} of {CASES}"
     );
 }

@@ -263,6 +263,10 @@ proptest! {
         sc.initial_theta = Vector2::new(theta0.0, theta0.1);
         sc.controller.plus_time_law = if planned { PlusTimeLaw::Planned } else { PlusTimeLaw::Shaped };
         sc.controller.plus_completion_target = None;
+        // DRC may hold a plan with a 5.7° initial swing to four times its length (found by
+        // this property: the shaped law took 15 s over 3.6 s of plan); the default run ends
+        // at twice the plan.
+        sc.duration = Some(sc.start_time + 6.0 * sc.plan_end() + sc.residual_window + 2.0);
         let run = simulate(&sc, Controller::DrcPlus).unwrap();
         for s in &run.samples {
             prop_assert!(sc.path.distance_to(s.q_ref) <= 1e-9);
