@@ -1194,39 +1194,116 @@ mod tests {
         assert!(replan.added_delay() < before + 0.1, "{before} → {replan:?}");
     }
 
-    /// The envelope gradient and the Jacobian agree with finite differences.
+    /// The envelope gradient and the Jacobian agree with finite differences, for the mean
+    /// square alone and with the hinge above a peak (both below and across the sums' range).
     #[test]
     fn gradients_match_finite_differences() {
         let path = PlannedPath::Polyline(Polyline::test1());
-        let cells = Cells::new(&path, 0.0, &[]);
         let at: Vec<f64> = (1..12).map(|j| j as f64 * 0.25).collect();
+        let cells = Cells::new(&path, 0.0, &at);
         let lower = vec![0.0; at.len()];
-        let pr = Problem {
-            cells: &cells,
-            at: &at,
-            lower: &lower,
-            nominal: (3.2, Vector4::zeros()),
-            robust: Vec::new(),
-            weight: 0.0,
-            softness: SOFTNESS_PER_RAD2,
-            hinge_weight: 0.0,
-            hinge: 0.0,
-        };
-        let dwell: Vec<f64> = (0..11).map(|j| 0.05 * (j % 3) as f64).collect();
-        let ev = pr.evaluate(&dwell);
-        for j in [0usize, 4, 9] {
-            let mut d2 = dwell.clone();
-            d2[j] += 1e-6;
-            let ev2 = pr.evaluate(&d2);
-            let fd = (ev2.envelope - ev.envelope) / 1e-6;
-            assert!(
-                (fd - ev.envelope_grad[j]).abs() < 1e-4 * fd.abs().max(1e-3),
-                "envelope j {j}: {fd} vs {}",
-                ev.envelope_grad[j]
-            );
-            let fdv = (&ev2.v - &ev.v) / 1e-6;
-            assert!((&fdv - &ev.jac[j]).norm() < 1e-4, "V j {j}: {fdv} vs {}", ev.jac[j]);
+        for (weight, hinge_weight, hinge) in [(1.0, 0.0, 0.0), (0.5, 2.0, 0.05), (0.0, 3.0, 0.02)] {
+            let pr = Problem {
+                cells: &cells,
+                at: &at,
+                lower: &lower,
+                nominal: (3.2, Vector4::zeros()),
+                robust: Vec::new(),
+                weight,
+                softness: SOFTNESS_PER_RAD2,
+                hinge_weight,
+                hinge,
+            };
+            let dwell: Vec<f64> = (0..11).map(|j| 0.05 * (j % 3) as f64).collect();
+            let ev = pr.evaluate(&dwell);
+            assert!(ev.envelope > 1e-6, "nothing to check: {}", ev.envelope);
+            for j in [0usize, 4, 9] {
+                let mut d2 = dwell.clone();
+                d2[j] += 1e-6;
+                let ev2 = pr.evaluate(&d2);
+                let fd = (ev2.envelope - ev.envelope) / 1e-6;
+                assert!(
+                    (fd - ev.envelope_grad[j]).abs() < 1e-4 * fd.abs().max(1e-3),
+                    "envelope ({weight}, {hinge_weight}, {hinge}) j {j}: {fd} vs {}",
+                    ev.envelope_grad[j]
+                );
+                let fdv = (&ev2.v - &ev.v) / 1e-6;
+                assert!((&fdv - &ev.jac[j]).norm() < 1e-4, "V j {j}: {fdv} vs {}", ev.jac[j]);
+            }
         }
+    }
+
+    /// The settings `drc-plus` plans a random case with, without the peak target.
+    fn random_settings(seed: u64) -> (PlannedPath, LawSettings) {
+        let sc = crate::random::random_case(seed).scenario;
+        let s = LawSettings {
+            cable_length: sc.plant.cable_length,
+            g: sc.plant.g,
+            omega: sc.plant.omega,
+            swing_weight: 0.0,
+            vertex_dwell: 2.0 / sc.plant.omega,
+            approach_speed: 0.01,
+            deadline: None,
+            robustness: 0.0,
+            peak_target: None,
+        };
+        (sc.path, s)
+    }
+
+    /// Regression: the sums put a dwell inside a fine cell before or after all of the
+    /// cell, while the law splits it there. On seed 12 of the random family (a 0.34 m cable,
+    /// swinging up to 12°) that left 0.12° of free swing where the planner saw none; with the
+    /// cells split at every dwell point the model's free swing is 0.000°.
+    #[test]
+    fn a_dwell_inside_a_cell_no_longer_leaves_swing_the_planner_does_not_see() {
+        let (path, s) = random_settings(12);
+        let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
+        let left = swing_after(&law, 0.5);
+        assert!(left < 0.005f64.to_radians(), "{:.4}° left", left.to_degrees());
+    }
+
+    /// Regression: the residual counts from the moment `l` reaches `L`, while the platform
+    /// still lags the reference. Arriving at half speed (the old final approach) left
+    /// 0.5–1° there on short cables although the free swing was cancelled; waiting for the
+    /// platform at 1 % speed leaves 0.07° at most (seed 7). Checked in the simulator's own plant (the
+    /// linear one, ideal sensor, no feedback), not the planner's model.
+    #[test]
+    fn the_law_arrives_with_the_load_at_rest() {
+        for seed in [7u64, 12, 27] {
+            let mut sc = crate::random::random_case(seed).scenario;
+            sc.plant.model = crate::plant::PlantModel::Linear;
+            sc.sensor = crate::sensor::SensorParams::ideal();
+            sc.controller.cable_length = None;
+            sc.controller.plus_identify = false;
+            sc.controller.gains = Some(nalgebra::Matrix2::zeros());
+            let residual = |a: f64| {
+                let mut sc = sc.clone();
+                sc.controller.plus_approach_speed = a;
+                let m = crate::sim::simulate(&sc, crate::sim::Controller::DrcPlus).unwrap().metrics;
+                m.residual_peak_rad.unwrap()
+            };
+            let (slow, half) = (residual(0.01), residual(0.5));
+            assert!(slow < 0.1f64.to_radians(), "seed {seed}: {:.3}°", slow.to_degrees());
+            assert!(half > 3.0 * slow, "seed {seed}: {:.3}° at half speed", half.to_degrees());
+        }
+    }
+
+    /// A peak target is met where the law without one swings more: seed 28 of the random
+    /// family swings 7.4° under the fastest law, more than plain DRC's 5.1° in the same
+    /// model; with DRC's swing as the target the law stays below it, and still cancels
+    /// (measured: 0.056° left in the model).
+    #[test]
+    fn a_peak_target_keeps_the_law_below_plain_drc() {
+        let (path, s) = random_settings(28);
+        let drc = crate::drc::DrcConfig::from_damping(1.0, s.cable_length, s.g, 1e-4);
+        let target = predict_outcome(&path, &s, Some(&drc), 0.001, 4.0).max_swing;
+        let free = TimeLaw::plan(&path, &s, 0.001, 4.0);
+        assert!(free.peak_swing() > target, "{} vs {target}", free.peak_swing());
+        let peak_target = Some(PeakTarget { swing: target, latest: 2.0 * path.end(), drc: Some(drc) });
+        let law = TimeLaw::plan(&path, &LawSettings { peak_target, swing_weight: 0.1, ..s }, 0.001, 4.0);
+        assert!(law.peak_swing() <= target, "{:.2}° vs {:.2}°", law.peak_swing().to_degrees(), target.to_degrees());
+        assert!(law.predicted_residual() < 0.1f64.to_radians(), "{}°", law.predicted_residual().to_degrees());
+        assert!(law.duration() <= 2.0 * path.end());
     }
 
     /// A deadline with time to spare buys a smaller swing on the way, and is kept.
