@@ -25,7 +25,7 @@
 use crate::drc::{DrcConfig, DrcOutput};
 use crate::path::PlannedPath;
 use crate::shaper::Shaper;
-use crate::timelaw::{LawSettings, PlanStart, TimeLaw};
+use crate::timelaw::{LawSettings, PeakTarget, PlanStart, TimeLaw};
 use nalgebra::{Matrix2, Vector2};
 
 /// Settings of the extensions.
@@ -853,11 +853,19 @@ impl DrcPlusLoop {
         }
         let h = settings.g / (est.omega * est.omega);
         let excitation = excitation(&est, cfg.sensor_std);
-        let drc = &self.controller.cfg.drc;
+        let drc = self.controller.cfg.drc;
         let gains = cfg.xi.map_or(drc.gains, |xi| DrcConfig::from_damping(xi, h, settings.g, drc.lambda).gains);
         self.follow_cable_length(h, gains);
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
+            // The peak target is what plain DRC or the plan alone would swing: in the new model.
+            if let Some(t) = r.settings.peak_target {
+                let drc = DrcConfig { gains, ..t.drc.unwrap_or(drc) };
+                let dt = self.controller.law.as_ref().map_or(1e-3, |l| l.dt());
+                let (target, _, _) =
+                    crate::timelaw::PeakTarget::for_model(path, &r.settings, drc, dt, r.tail, t.latest);
+                r.settings.peak_target = Some(PeakTarget { drc: t.drc.map(|_| drc), ..target });
+            }
         }
         // The new law's band: three standard deviations, with the bias floor.
         self.controller.set_uncertainty(3.0 * sigma / est.omega);

@@ -200,16 +200,10 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // What the plan alone and plain DRC would do in the believed model: the law is to
         // swing less on the way than either, and the guard picks between them where no law
         // ends in time.
-        let off = crate::timelaw::predict_outcome(&sc.path, &settings, None, sc.dt, sc.residual_window);
-        let with_drc = crate::timelaw::predict_outcome(&sc.path, &settings, Some(&cfg.drc), sc.dt, sc.residual_window);
-        let settings = crate::timelaw::LawSettings {
-            peak_target: Some(crate::timelaw::PeakTarget {
-                swing: off.max_swing.min(with_drc.max_swing),
-                latest: crate::sweep::COMPLETION_LIMIT * sc.path.end(),
-                drc: Some(cfg.drc),
-            }),
-            ..settings
-        };
+        let latest = crate::sweep::COMPLETION_LIMIT * sc.path.end();
+        let (target, off, with_drc) =
+            crate::timelaw::PeakTarget::for_model(&sc.path, &settings, cfg.drc, sc.dt, sc.residual_window, latest);
+        let settings = crate::timelaw::LawSettings { peak_target: Some(target), ..settings };
         // The safety net: the law records the band a frequency error may take its swing to.
         let mut guard = crate::plus::Guard::new(meas_std, sc.path.end());
         let start = crate::timelaw::PlanStart::at_rest(&sc.path);

@@ -40,7 +40,7 @@ const SOFTNESS_PER_RAD2: f64 = 1.34e6;
 const REPLAN_ITERATIONS: usize = 150;
 /// A peak target is met with this margin: the law aims at 85 % of it, leaving the rest
 /// for the model's errors and DRC's corrections.
-const PEAK_MARGIN: f64 = 0.85;
+const PEAK_MARGIN: f64 = 0.8;
 /// Largest swing weight (s/deg²) and the factor between the continuation's steps when the
 /// law has a peak target. The hinge penalises a mean over the whole path, so a corner's
 /// excess over a tenth of it needs weights of tens to be worth its dwell.
@@ -116,6 +116,26 @@ pub struct PeakTarget {
     /// start as plain DRC moves in the believed model (as dwells) and cancel what DRC leaves
     /// over the rest of the path ([`TimeLaw::plan`]). `None`: the whole path is planned.
     pub drc: Option<crate::drc::DrcConfig>,
+}
+
+impl PeakTarget {
+    /// The swing the plan alone and plain DRC (`drc`) would reach on `path` from rest, the
+    /// less of the two, in the believed linear model of `settings` (at step `dt`, the
+    /// residual taken over `window` s): what a law for that model is to stay below, by
+    /// `latest`.
+    pub fn for_model(
+        path: &PlannedPath,
+        settings: &LawSettings,
+        drc: crate::drc::DrcConfig,
+        dt: f64,
+        window: f64,
+        latest: f64,
+    ) -> (Self, Outcome, Outcome) {
+        let s = LawSettings { peak_target: None, ..*settings };
+        let off = predict_outcome(path, &s, None, dt, window);
+        let with_drc = predict_outcome(path, &s, Some(&drc), dt, window);
+        (Self { swing: off.max_swing.min(with_drc.max_swing), latest, drc: Some(drc) }, off, with_drc)
+    }
 }
 
 impl LawSettings {
@@ -676,6 +696,11 @@ impl TimeLaw {
             swing_weight: 0.0,
             hinge_weight: 0.0,
         }
+    }
+
+    /// The step (s) the law is sampled at.
+    pub fn dt(&self) -> f64 {
+        self.dt
     }
 
     /// Clock time (s) at which the law reaches `L`.
