@@ -96,9 +96,9 @@ fn drc_lowers_the_swing_with_vision_in_the_loop() {
 }
 
 /// drc-plus through the whole loop: its planned law, estimator and identification run on
-/// the 1 kHz thread against vision, its replans on the planner thread. Measured (`craneswing demo` on the same path): residual
-/// 0.155° against DRC's 2.218°, max swing 1.46° against 2.22°, path deviation 0.48 against
-/// 1.16 mm, completion 2.66 s (`simulate`: 0.162°, 1.456°, 0.483 mm, 2.655 s).
+/// the 1 kHz thread against vision, its replans on the planner thread. Measured with
+/// `simulate` on the same path: residual 0.058° against DRC's 2.237°, max swing 1.456°
+/// against 2.237°, path deviation 0.48 against 1.14 mm, completion 2.67 s.
 #[test]
 fn drc_plus_ends_without_swing_with_vision_in_the_loop() {
     let sc = short();

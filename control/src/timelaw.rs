@@ -298,6 +298,8 @@ impl TimeLaw {
     /// planned from the model's state there. A law that leaves no more residual wins over
     /// one that leaves more, then one that ends by the target's `latest`, then one that
     /// swings no more than the target; the shortest of those, or the one that swings least.
+    /// The splice points are tried in order, and the first that meets all three ends the
+    /// search (each costs a plan: a 17.6 s path took 17 s to plan with all of them).
     pub fn plan(path: &PlannedPath, settings: &LawSettings, dt: f64, tail: f64) -> Self {
         let law = Self::plan_from(path, settings, dt, tail, &PlanStart::at_rest(path));
         let Some(target @ PeakTarget { drc: Some(drc), .. }) = settings.peak_target else { return law };
@@ -311,13 +313,17 @@ impl TimeLaw {
         let rank = |l: &TimeLaw| {
             let below = l.peak_swing() <= target.swing;
             let settles = l.predicted_residual() <= allowed;
-            (!settles, !fits(l), !below, if below { l.duration() } else { l.peak_swing() })
+            ((!settles, !fits(l), !below), if below { l.duration() } else { l.peak_swing() })
         };
         let mut best = law;
         for l_s in Self::splice_points(path) {
             let Some(spliced) = Self::after_drc(path, settings, dt, tail, &drc, l_s) else { continue };
             if rank(&spliced).partial_cmp(&rank(&best)) == Some(std::cmp::Ordering::Less) {
                 best = spliced;
+            }
+            // The earliest splice that meets everything is taken: each costs a plan.
+            if rank(&best).0 == (false, false, false) {
+                break;
             }
         }
         best

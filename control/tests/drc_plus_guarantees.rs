@@ -115,10 +115,9 @@ const CASES: u64 = 12;
 
 /// The seeded family: every case keeps the hard properties; the goals only part of the
 /// family meets are counted, so that a regression shows. Measured on seeds 0–11: max swing
-/// ≤ drc's and off's in all 12; completion ≤ 2× in 10 (seed 2: a 1.7 s move whose
-/// cancelling law takes 2.09×; seed 4: 0.47 s of plan on a 1.6 m cable, handed to plain
-/// DRC, whose own is 2.17×); residual ≤ 0.3° in 10 (seed 4, and seed 6: 0.35° with the
-/// length 11 % off, where DRC leaves 1.3°).
+/// ≤ drc's and off's in all 12; completion ≤ 2× and residual ≤ 0.3° in 11 (not seed 4:
+/// 0.47 s of plan on a 1.6 m cable, whose swing no law within 2.5× can cancel, handed to
+/// plain DRC: its own 2.17× and 3.3°).
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
     let all = rows(0..CASES);
@@ -129,7 +128,7 @@ fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
     let completion_ok = count(&|r| r.verdict().completion);
     let goal_ok = count(&|r| r.verdict().residual_goal);
     assert!(
-        max_ok >= 12 && completion_ok >= 10 && goal_ok >= 10,
+        max_ok >= 12 && completion_ok >= 11 && goal_ok >= 11,
         "max {max_ok}, completion {completion_ok}, 0.3° {goal_ok} of {CASES}"
     );
 }
