@@ -264,6 +264,9 @@ pub fn predict_outcome(
     Outcome { max_swing: max, residual, completion: completion.unwrap_or(f64::INFINITY) }
 }
 
+/// A solve for a weight, warm-started from dwells `(l, s)` when given.
+type PlanFn<'a> = dyn Fn(f64, Option<&[(f64, f64)]>) -> TimeLaw + 'a;
+
 /// A time law `l(ν)` on a clock `ν` (s from the start of the law), sampled every `dt`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeLaw {
@@ -429,7 +432,7 @@ impl TimeLaw {
     ) -> Self {
         // A law for a swing weight (mean square) and a hinge weight (above the peak target).
         let weighted = |w: f64, hinge_w: f64, warm: Option<&[(f64, f64)]>| {
-            Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), w, hinge_w)
+            Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), (w, hinge_w))
         };
         // With a peak target the swing weight weighs the swing above it (a hinge) instead
         // of the mean square: below the target, swing costs nothing.
@@ -487,7 +490,7 @@ impl TimeLaw {
         settings: &LawSettings,
         start: &PlanStart,
         target: PeakTarget,
-        plan: &dyn Fn(f64, Option<&[(f64, f64)]>) -> TimeLaw,
+        plan: &PlanFn,
     ) -> Self {
         let bound = PEAK_MARGIN * target.swing;
         let allowed = base.predicted_residual().max(RESIDUAL_TOLERANCE);
@@ -543,8 +546,7 @@ impl TimeLaw {
                 tail,
                 start,
                 Some((&rest, true)),
-                self.swing_weight,
-                self.hinge_weight,
+                (self.swing_weight, self.hinge_weight),
             )
         } else {
             Self::plan_from_warm(path, settings, self.dt, tail, start, Some(&rest))
@@ -558,8 +560,7 @@ impl TimeLaw {
         tail: f64,
         start: &PlanStart,
         warm: Option<(&[(f64, f64)], bool)>,
-        swing_weight: f64,
-        hinge_weight: f64,
+        (swing_weight, hinge_weight): (f64, f64),
     ) -> Self {
         let wn = settings.wn();
         let l0 = start.l.clamp(0.0, path.end());
