@@ -60,10 +60,12 @@ const WEIGHT_BISECTIONS: usize = 6;
 /// Waits that slow the final approach, spread evenly over it: close enough (a few ms apart)
 /// that the platform sees a steady slow speed, not a staircase of hops.
 const APPROACH_STEPS: usize = 25;
-/// The final approach lasts this many inner-loop time constants `1/ω_c`: after the stop
-/// the platform's lag decays as (1 + ω_c t) e^{−ω_c t}, to 4 % in 5 of them.
+/// The final approach lasts at least this many inner-loop time constants `1/ω_c`, ...
 const APPROACH_TIME_CONSTANTS: f64 = 2.0;
+/// ... at most this many, ...
 const MAX_APPROACH_TIME_CONSTANTS: f64 = 8.0;
+/// ... and in between as many (in halves) as it takes for the platform's lag, as swing, to
+/// decay below this (rad) by the time `l` reaches `L`.
 const APPROACH_LAG_SWING: f64 = 0.1 * std::f64::consts::PI / 180.0;
 /// Path-parameter spacing (s) of the points where the law may dwell.
 const DWELL_DL: f64 = 0.025;
@@ -580,8 +582,9 @@ impl TimeLaw {
         }
         // The final approach at reduced speed: the platform lags the reference by 2v/ω_c,
         // and arriving at full speed would leave that lag over h as swing when l reaches L
-        // (the residual counts from then). The approach lasts APPROACH_TIME_CONSTANTS / ω_c,
-        // with fixed waits spread over it.
+        // (the residual counts from then). Once the reference stops, the lag decays as
+        // (1 + k) e^{−k} after k/ω_c: the approach lasts the least such k (2 to 8) that
+        // takes it below APPROACH_LAG_SWING, with fixed waits spread over it.
         if settings.approach_speed > 0.0 && settings.approach_speed < 1.0 {
             let v_end = path.beta(path.end() - 1e-9).norm();
             let lag_swing = 2.0 * v_end / settings.omega / settings.cable_length;
