@@ -142,6 +142,10 @@ fn record_writes_a_recording_folder_from_live_sources() {
     let out =
         craneswing().args(["record", "--seconds", "5", "--rig"]).arg(&rig).arg("--out").arg(&rec).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Regression: the rig was re-serialised, and its provenance comments were lost.
+    let copied = std::fs::read_to_string(rec.join("rig.toml")).unwrap();
+    assert_eq!(copied, std::fs::read_to_string(&rig).unwrap());
+    assert!(copied.starts_with("# The fixture rig"));
     for cam in ["cam_x", "cam_y"] {
         let idx = std::fs::read_to_string(rec.join(cam).join("frames.csv")).unwrap();
         let t: Vec<i64> = idx.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();

@@ -31,12 +31,13 @@ pub fn run(a: RecordArgs) -> Result<()> {
     use craneswing_vision::recording::{camera_dir, write_frame_index, MonoFrame};
     use craneswing_vision::source::{spawn_capture, CaptureEvent};
     let rig = Rig::load(&a.rig)?;
+    // The rig file goes into the recording as it is, provenance comments included.
+    let text = std::fs::read_to_string(&a.rig).with_context(|| format!("reading {}", a.rig.display()))?;
     if let Some(n) = a.stills {
-        let text = std::fs::read_to_string(&a.rig).with_context(|| format!("reading {}", a.rig.display()))?;
         return super::stills::record_stills(&text, live_sources(&rig)?, &a.out, n, a.interval);
     }
     create_out_dir(&a.out)?;
-    std::fs::write(a.out.join("rig.toml"), rig.to_toml())?;
+    std::fs::write(a.out.join("rig.toml"), &text)?;
     let mut threads = Vec::new();
     // Frames written per camera, for the status line.
     let written: std::sync::Arc<[std::sync::atomic::AtomicU64; 2]> = Default::default();
