@@ -67,7 +67,7 @@ fn describe(r: &RandomRow) -> String {
 
 /// What every case must keep, whatever it is:
 /// - the residual is not above `off`'s or `drc`'s;
-/// - the max swing is not above `off`'s;
+/// - the max swing is not above `off`'s or `drc`'s;
 /// - the path deviation is within `off`'s + 0.1 mm;
 /// - a planned law that runs ends within the guard's cap (2.5× the plan); where none can,
 ///   the guard hands the run to the plan alone or to plain DRC before the start, and the
@@ -79,7 +79,7 @@ fn hard_properties(r: &RandomRow) -> Result<(), String> {
         _ => None,
     });
     let ok = v.residual
-        && r.plus.max_swing_rad <= r.off.max_swing_rad
+        && v.max_swing
         && v.path_dev
         && match handed {
             Some(true) => r.plus == r.off,
@@ -114,23 +114,18 @@ fn rows(seeds: std::ops::Range<u64>) -> Vec<RandomRow> {
 const CASES: u64 = 12;
 
 /// The seeded family: every case keeps the hard properties; the goals only part of the
-/// family meets are counted, so that a regression shows. Measured on seeds 0–11: max swing
-/// ≤ drc's and off's in all 12; completion ≤ 2× and residual ≤ 0.3° in 11 (not seed 4:
-/// 0.47 s of plan on a 1.6 m cable, whose swing no law within 2.5× can cancel, handed to
-/// plain DRC: its own 2.17× and 3.3°).
+/// family meets are counted, so that a regression shows. Measured on seeds 0–11:
+/// completion ≤ 2× and residual ≤ 0.3° in 11 (not seed 4: 0.47 s of plan on a 1.6 m cable,
+/// whose swing no law within 2.5× can cancel, handed to plain DRC: its own 2.17× and 3.3°).
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
     let all = rows(0..CASES);
     let bad: Vec<String> = all.iter().filter_map(|r| hard_properties(r).err()).collect();
     assert!(bad.is_empty(), "{} of {} cases fail:\n{}", bad.len(), all.len(), bad.join("\n"));
     let count = |f: &dyn Fn(&RandomRow) -> bool| all.iter().filter(|r| f(r)).count();
-    let max_ok = count(&|r| r.verdict().max_swing);
     let completion_ok = count(&|r| r.verdict().completion);
     let goal_ok = count(&|r| r.verdict().residual_goal);
-    assert!(
-        max_ok >= 12 && completion_ok >= 11 && goal_ok >= 11,
-        "max {max_ok}, completion {completion_ok}, 0.3° {goal_ok} of {CASES}"
-    );
+    assert!(completion_ok >= 11 && goal_ok >= 11, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
 }
 
 /// The guard at plan time: a law that cannot end within the cap is never started, and the
