@@ -394,13 +394,7 @@ impl TimeLaw {
         }
         // The model's state when that motion reaches l_s, and the plan from there.
         let first = Self::from_dwells(0.0, path.end(), dwells.clone(), dt, 0.0);
-        let nu_s = first.clock_at(l_s);
-        let n = (nu_s / dt).round() as usize;
-        let mut start = PlanStart::at_rest(path);
-        for k in 0..n {
-            start.advance(path.position(first.l_at((k + 1) as f64 * dt)), dt, settings);
-        }
-        let start = PlanStart { l: first.l_at(n as f64 * dt), elapsed: n as f64 * dt, ..start };
+        let start = first.state_at(path, settings, first.clock_at(l_s));
         let rest = Self::plan_from(path, settings, dt, tail, &start);
         dwells.retain(|d| d.0 < start.l - 1e-9);
         dwells.extend(rest.dwells().iter().copied());
@@ -706,6 +700,17 @@ impl TimeLaw {
             swing_weight: 0.0,
             hinge_weight: 0.0,
         }
+    }
+
+    /// The believed model's state at clock time `nu` under this law from rest: where a
+    /// (re)plan at `nu` would start.
+    fn state_at(&self, path: &PlannedPath, s: &LawSettings, nu: f64) -> PlanStart {
+        let n = (nu / self.dt).round() as usize;
+        let mut st = PlanStart::at_rest(path);
+        for k in 0..n {
+            st.advance(path.position(self.l_at((k + 1) as f64 * self.dt)), self.dt, s);
+        }
+        PlanStart { l: self.l_at(n as f64 * self.dt), elapsed: nu, ..st }
     }
 
     /// The step (s) the law is sampled at.
@@ -1135,17 +1140,6 @@ mod tests {
         [PlannedPath::Polyline(Polyline::test1()), PlannedPath::FigureEight(FigureEight::test2())]
     }
 
-    /// Integrate the believed model under `law` to clock time `nu`: the start a replan
-    /// would see there.
-    fn state_at(law: &TimeLaw, path: &PlannedPath, s: &LawSettings, nu: f64) -> PlanStart {
-        let n = (nu / law.dt).round() as usize;
-        let mut st = PlanStart::at_rest(path);
-        for k in 0..n {
-            st.advance(path.position(law.l_at((k + 1) as f64 * law.dt)), law.dt, s);
-        }
-        PlanStart { l: law.l_at(n as f64 * law.dt), elapsed: nu, ..st }
-    }
-
     /// The largest predicted swing from `from` s after the law ends to the end of its record.
     fn swing_after(law: &TimeLaw, from: f64) -> f64 {
         let k0 = ((law.duration() + from) / law.dt) as usize;
@@ -1189,7 +1183,7 @@ mod tests {
             let s = settings(0.95);
             let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
             for nu in [0.3, 1.05, 1.19, 1.25, 1.7, 2.5, 3.3] {
-                let st = state_at(&law, &path, &s, nu);
+                let st = law.state_at(&path, &s, nu);
                 let (at, d): (Vec<f64>, Vec<f64>) = law.remaining_dwells(nu).into_iter().unzip();
                 let cells = Cells::new(&path, st.l.max(0.0), &at);
                 let lower = vec![0.0; at.len()];
@@ -1221,7 +1215,7 @@ mod tests {
         let s = settings(0.95);
         let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
         let nu = (0..).map(|k| k as f64 * 1e-3).find(|nu| law.l_at(*nu) >= 0.400).unwrap();
-        let mut start = state_at(&law, &path, &s, nu);
+        let mut start = law.state_at(&path, &s, nu);
         start.theta.x += 0.2f64.to_radians();
         let before: f64 = law.remaining_dwells(nu).iter().map(|d| d.1).sum();
         let replan = law.replan(&path, &s, 4.0, &start, nu, true);
