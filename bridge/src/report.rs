@@ -37,6 +37,11 @@ pub fn plus_event_line(controller: craneswing_control::Controller, e: &PlusEvent
                 "{name}: at t = {t:.2} s (l = {l:.2} s) the planned law would end {end:.2} s after the start, past the cap; {} runs from here",
                 if *off { "the plan alone (the model predicts it less residual swing than DRC)" } else { "plain DRC's law" }
             ),
+            FallbackReason::Peak { law, drc } => format!(
+                "{name}: the planned law would swing {:.3}° on the way, more than plain DRC's {:.3}° in the same model; plain DRC's law runs",
+                law.to_degrees(),
+                drc.to_degrees()
+            ),
             FallbackReason::Deviation { deviation, allowed } => format!(
                 "{name}: at t = {t:.2} s (l = {l:.2} s) the swing strayed {:.3}° from the planned law's prediction (the model allows {:.3}°); plain DRC's law runs from here",
                 deviation.to_degrees(),

@@ -64,7 +64,9 @@ pub struct PlusConfig {
 
 /// The safety net around a planned law. `drc-plus` drops the law for good and runs plain
 /// DRC's law, eq. (13) on the camera sample as [`crate::drc::Drc`] runs it, when
-/// - a (re)plan would end later than `completion_cap` after the motion start, or
+/// - a (re)plan would end later than `completion_cap` after the motion start,
+/// - the law planned before the motion predicts a larger swing than plain DRC does in the
+///   same model (`drc_peak`), or
 /// - the estimated swing strays from the law's prediction by more than
 ///   `factor` × the band the frequency's uncertainty allows, plus `floor`
 ///   ([`TimeLaw::with_uncertainty`]).
@@ -87,6 +89,10 @@ pub struct Guard {
     /// residual than plain DRC ([`crate::timelaw::predict_outcome`]), so the plan runs
     /// alone instead of DRC.
     pub off_beats_drc: bool,
+    /// The largest swing plain DRC reaches in the believed model (rad)
+    /// ([`crate::timelaw::predict_outcome`]): a law that predicts more is not started, and
+    /// the run is plain DRC's.
+    pub drc_peak: f64,
 }
 
 /// Relative uncertainty of the swing frequency before anything is identified: ω ± 12 %,
@@ -116,6 +122,7 @@ impl Guard {
             relative: GUARD_RELATIVE,
             completion_cap: GUARD_COMPLETION_CAP * plan_s,
             off_beats_drc: false,
+            drc_peak: f64::INFINITY,
         }
     }
 }
@@ -143,6 +150,14 @@ pub enum FallbackReason {
         end: f64,
         /// The plan alone runs instead of plain DRC.
         off: bool,
+    },
+    /// The law would swing more on the way than plain DRC, in the believed model. Decided
+    /// before the motion: plain DRC runs.
+    Peak {
+        /// The law's largest predicted swing (rad).
+        law: f64,
+        /// Plain DRC's largest predicted swing (rad).
+        drc: f64,
     },
     /// The swing strayed from the law's prediction by more than the model allows.
     Deviation {
@@ -351,12 +366,16 @@ impl DrcPlus {
             guard_peak: 0.0,
         };
         // A law that cannot end in time is not started: the run is plain DRC's, or the
-        // plan's alone if the believed model predicts it a smaller residual.
+        // plan's alone if the believed model predicts it a smaller residual. Nor is one
+        // that swings more on the way than plain DRC does in the same model.
         if let (Some(g), Some(law)) = (plus.cfg.guard, &plus.law) {
             if law.duration() > g.completion_cap {
                 let end = law.duration();
                 let off = g.off_beats_drc;
                 plus.fall_back(t0, -t0, FallbackReason::Completion { end, off });
+            } else if law.peak_swing() > g.drc_peak {
+                let (law, drc) = (law.peak_swing(), g.drc_peak);
+                plus.fall_back(t0, -t0, FallbackReason::Peak { law, drc });
             }
         }
         plus

@@ -209,6 +209,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         let start = crate::timelaw::PlanStart::at_rest(&sc.path);
         let law = crate::timelaw::TimeLaw::plan(&sc.path, &settings, sc.dt, tail);
         let law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
+        guard.drc_peak = with_drc.max_swing;
         if law.duration() > guard.completion_cap {
             // No law ends in time: the plan alone or plain DRC, whichever the model prefers.
             guard.off_beats_drc = off.residual < with_drc.residual;

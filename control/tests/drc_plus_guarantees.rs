@@ -70,12 +70,14 @@ fn describe(r: &RandomRow) -> String {
 /// - the max swing is not above `off`'s or `drc`'s;
 /// - the path deviation is within `off`'s + 0.1 mm;
 /// - a planned law that runs ends within the guard's cap (2.5× the plan); where none can,
-///   the guard hands the run to the plan alone or to plain DRC before the start, and the
-///   metrics are exactly theirs.
+///   or where the law would swing more than plain DRC in the believed model, the guard
+///   hands the run to the plan alone or to plain DRC before the start, and the metrics are
+///   exactly theirs.
 fn hard_properties(r: &RandomRow) -> Result<(), String> {
     let v = r.verdict();
     let handed = r.events.iter().find_map(|e| match e {
         PlusEvent::FellBack { reason: FallbackReason::Completion { off, .. }, l, .. } if *l < 0.0 => Some(*off),
+        PlusEvent::FellBack { reason: FallbackReason::Peak { .. }, l, .. } if *l < 0.0 => Some(false),
         _ => None,
     });
     let ok = v.residual
@@ -144,6 +146,25 @@ fn a_law_that_cannot_end_in_time_leaves_the_run_to_plain_drc_or_the_plan() {
         panic!("no fallback: {:?}", plus.plus_events)
     };
     let other = simulate(&sc, if *off { Controller::Off } else { Controller::Drc }).unwrap();
+    assert_eq!(plus.metrics, other.metrics);
+    assert!(plus.samples.iter().zip(&other.samples).all(|(a, b)| a.q_ref == b.q_ref));
+}
+
+/// Regression: seed 51 of the random family (8.2 s of plan on a 1.3 m cable) swung 5.47°
+/// under drc-plus against plain DRC's 4.12°: no law the planner found kept below DRC's
+/// swing in the believed model (5.55° against 4.21°), and the law ran anyway. Such a law is
+/// now not started: the run is plain DRC's, step for step. (Seed 51 is outside the seeds
+/// the other tests and the planner's constants were tuned on.)
+#[test]
+fn a_law_that_would_swing_more_than_plain_drc_is_not_started() {
+    let sc = craneswing_control::random::random_case(51).scenario;
+    let plus = simulate(&sc, Controller::DrcPlus).unwrap();
+    let Some(PlusEvent::FellBack { reason: FallbackReason::Peak { law, drc }, l, .. }) = plus.plus_events.first()
+    else {
+        panic!("no fallback: {:?}", plus.plus_events)
+    };
+    assert!(law > drc && *l < 0.0, "{law} vs {drc} at l = {l}");
+    let other = simulate(&sc, Controller::Drc).unwrap();
     assert_eq!(plus.metrics, other.metrics);
     assert!(plus.samples.iter().zip(&other.samples).all(|(a, b)| a.q_ref == b.q_ref));
 }
