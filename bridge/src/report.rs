@@ -48,6 +48,11 @@ pub fn plus_event_line(controller: craneswing_control::Controller, e: &PlusEvent
                 allowed.to_degrees()
             ),
         }),
+        PlusEvent::Refused { t, cable_length, peak, target } => Some(format!(
+            "{name}: at t = {t:.2} s the law for cable length {cable_length:.3} m would swing {:.3}°, more than plain DRC's {:.3}° in that model; the estimate is not adopted",
+            peak.to_degrees(),
+            target.to_degrees()
+        )),
         PlusEvent::Replanned { .. } => None,
     }
 }

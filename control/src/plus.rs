@@ -719,6 +719,19 @@ pub struct DrcPlusLoop {
     last_id: u64,
     /// The guard's fallback is in `events`.
     fallback_reported: bool,
+    /// The model before the last adoption, while the law it leads to is being solved.
+    adoption: Option<Adoption>,
+}
+
+/// What an adoption of a new swing frequency changed, to undo it ([`DrcPlusLoop`]).
+#[derive(Debug, Clone, Copy)]
+struct Adoption {
+    replan: Option<Replan>,
+    gains: Matrix2<f64>,
+    uncertainty: f64,
+    cable_length: f64,
+    /// The cable length adopted (m).
+    adopted: f64,
 }
 
 /// A decision of the `drc-plus` loop worth reporting.
@@ -736,6 +749,18 @@ pub enum PlusEvent {
         cable_length: f64,
         /// How well the window's data determined it ([`excitation`]).
         excitation: f64,
+    },
+    /// The law an identification led to would swing more than plain DRC in the new model
+    /// (its peak target): the adoption was undone, and the law in force runs on.
+    Refused {
+        /// When (s).
+        t: f64,
+        /// The cable length that was adopted and undone (m).
+        cable_length: f64,
+        /// The largest swing the new law predicted (rad).
+        peak: f64,
+        /// The peak target in the new model (rad).
+        target: f64,
     },
     /// The guard dropped the planned law: plain DRC's law runs from here on.
     FellBack {
@@ -777,6 +802,7 @@ impl DrcPlusLoop {
             request: None,
             last_id: 0,
             fallback_reported: false,
+            adoption: None,
         }
     }
 
@@ -800,6 +826,9 @@ impl DrcPlusLoop {
     }
 
     fn replan(&mut self, t: f64, path: &PlannedPath, quick: bool) {
+        if quick {
+            self.adoption = None;
+        }
         let swing = (self.estimator.theta(), self.estimator.theta_dot());
         let Some(req) = self.controller.plan_request(t, path, swing, self.estimator.platform(), quick) else { return };
         if self.defer_replans {
@@ -813,6 +842,24 @@ impl DrcPlusLoop {
     }
 
     fn install(&mut self, t: f64, law: TimeLaw) {
+        // The law an adoption leads to must keep below the peak target, what plain DRC
+        // swings in the new model; otherwise the adoption is undone and the law in force
+        // runs on.
+        if let Some(before) = self.adoption.take() {
+            let target = self.controller.cfg.replan.and_then(|r| r.settings.peak_target);
+            if let Some(target) = target.filter(|p| law.peak_swing() > p.swing) {
+                self.controller.cfg.replan = before.replan;
+                self.controller.set_uncertainty(before.uncertainty);
+                self.follow_cable_length(before.cable_length, before.gains);
+                self.events.push(PlusEvent::Refused {
+                    t,
+                    cable_length: before.adopted,
+                    peak: law.peak_swing(),
+                    target: target.swing,
+                });
+                return;
+            }
+        }
         let added_delay = law.added_delay();
         self.controller.install(t, law);
         if self.controller.fell_back().is_none() {
@@ -873,6 +920,13 @@ impl DrcPlusLoop {
         let h = settings.g / (est.omega * est.omega);
         let excitation = excitation(&est, cfg.sensor_std);
         let drc = self.controller.cfg.drc;
+        self.adoption = Some(Adoption {
+            replan: self.controller.cfg.replan,
+            gains: drc.gains,
+            uncertainty: self.controller.uncertainty,
+            cable_length: settings.cable_length,
+            adopted: h,
+        });
         let gains = cfg.xi.map_or(drc.gains, |xi| DrcConfig::from_damping(xi, h, settings.g, drc.lambda).gains);
         self.follow_cable_length(h, gains);
         if let Some(r) = &mut self.controller.cfg.replan {

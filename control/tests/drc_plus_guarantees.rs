@@ -169,6 +169,32 @@ fn a_law_that_would_swing_more_than_plain_drc_is_not_started() {
     assert!(plus.samples.iter().zip(&other.samples).all(|(a, b)| a.q_ref == b.q_ref));
 }
 
+/// Regression: seed 99 of the random family (9.8 s of plan, the cable believed 11 % long)
+/// swung 2.0° under drc-plus against plain DRC's 1.07°. The frequency was identified at
+/// 6.6 s, and the law replanned for it from the swinging state predicted 2.2° against the
+/// 1.1° plain DRC swings in the new model. Such an adoption is now undone and the law in
+/// force runs on. (Seed 99 is outside the seeds the planner's constants were tuned on.)
+#[test]
+fn an_identification_whose_law_would_swing_more_than_plain_drc_is_not_adopted() {
+    let sc = craneswing_control::random::random_case(99).scenario;
+    let plus = simulate(&sc, Controller::DrcPlus).unwrap();
+    let refused: Vec<(f64, f64)> = plus
+        .plus_events
+        .iter()
+        .filter_map(|e| match e {
+            PlusEvent::Refused { peak, target, .. } => Some((*peak, *target)),
+            _ => None,
+        })
+        .collect();
+    assert!(!refused.is_empty() && refused.iter().all(|(p, t)| p > t), "{:?}", plus.plus_events);
+    let drc = simulate(&sc, Controller::Drc).unwrap().metrics;
+    let off = simulate(&sc, Controller::Off).unwrap().metrics;
+    let m = plus.metrics;
+    // Measured: max 0.93° against DRC's 1.07°, residual 0.05° against 1.07°.
+    assert!(m.max_swing_rad <= drc.max_swing_rad.min(off.max_swing_rad), "{m:?} vs {drc:?}");
+    assert!(m.residual_peak_rad.unwrap() <= 0.3f64.to_radians(), "{m:?}");
+}
+
 /// The guard while moving: a swing the law planned from rest did not expect (the load
 /// swings 2.9° at the start) gets one replan from the estimated state, and drc-plus
 /// still ends far below plain DRC; a law planned from the estimate that the swing then
