@@ -183,9 +183,21 @@ pub struct PlanRequest {
 }
 
 impl PlanRequest {
-    /// Solve it: a few to a few tens of ms (`cargo bench --bench control -- drc_plus`).
+    /// Solve it: a few to a few tens of ms (`cargo bench --bench control -- drc_plus`); a
+    /// quick one that would swing above the peak target is solved in full as well.
     pub fn solve(&self) -> TimeLaw {
-        let law = self.old.replan(&self.path, &self.settings, self.tail, &self.start, self.old_nu, self.quick);
+        let replan = |quick| self.old.replan(&self.path, &self.settings, self.tail, &self.start, self.old_nu, quick);
+        let mut law = replan(self.quick);
+        // A quick replan keeps the old law's weights and does not search for the peak
+        // target; one that would swing above the target is solved again in full, and the
+        // full law is taken if it swings less and leaves no more residual (or the tolerance).
+        if self.quick && self.settings.peak_target.is_some_and(|p| law.peak_swing() > p.swing) {
+            let full = replan(false);
+            let allowed = law.predicted_residual().max(crate::timelaw::RESIDUAL_TOLERANCE);
+            if full.peak_swing() < law.peak_swing() && full.predicted_residual() <= allowed {
+                law = full;
+            }
+        }
         if self.uncertainty > 0.0 {
             law.with_uncertainty(&self.path, &self.settings, &self.start, self.uncertainty)
         } else {

@@ -71,7 +71,7 @@ const APPROACH_LAG_SWING: f64 = 0.1 * std::f64::consts::PI / 180.0;
 const DWELL_DL: f64 = 0.025;
 /// Residual (rad) a law may leave in the believed model without its plan being questioned:
 /// 0.05°, a fifth of the sensor's 4 mrad quantisation step.
-const RESIDUAL_TOLERANCE: f64 = 0.05 * std::f64::consts::PI / 180.0;
+pub(crate) const RESIDUAL_TOLERANCE: f64 = 0.05 * std::f64::consts::PI / 180.0;
 
 /// What the planner trades and assumes.
 #[derive(Debug, Clone, Copy, PartialEq)]

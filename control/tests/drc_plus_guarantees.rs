@@ -195,6 +195,23 @@ fn an_identification_whose_law_would_swing_more_than_plain_drc_is_not_adopted() 
     assert!(m.residual_peak_rad.unwrap() <= 0.3f64.to_radians(), "{m:?}");
 }
 
+/// Regression: seed 94 of the random family (a 64 s path at 0.039 m/s, the cable believed
+/// 5.5 % long) swung 1.35° under drc-plus against plain DRC's 0.94°. DRC's hold-backs late
+/// in the path asked for quick replans, which keep the old law's weights and do not look
+/// for the peak target: their laws predicted up to 1.5° against the target's 1.03°. Such a
+/// replan is now solved in full too, and the law that swings less is taken (measured:
+/// 0.76° max and 0.19° residual, against DRC's 0.94° and 0.94°). (Seed 94 is
+/// outside the seeds the planner's constants were tuned on.)
+#[test]
+fn a_quick_replan_above_the_peak_target_is_solved_in_full() {
+    let sc = craneswing_control::random::random_case(94).scenario;
+    let plus = simulate(&sc, Controller::DrcPlus).unwrap().metrics;
+    let drc = simulate(&sc, Controller::Drc).unwrap().metrics;
+    let off = simulate(&sc, Controller::Off).unwrap().metrics;
+    assert!(plus.max_swing_rad <= drc.max_swing_rad.min(off.max_swing_rad), "{plus:?} vs {drc:?}");
+    assert!(plus.residual_peak_rad.unwrap() <= drc.residual_peak_rad.unwrap().min(off.residual_peak_rad.unwrap()));
+}
+
 /// The guard while moving: a swing the law planned from rest did not expect (the load
 /// swings 2.9° at the start) gets one replan from the estimated state, and drc-plus
 /// still ends far below plain DRC; a law planned from the estimate that the swing then
