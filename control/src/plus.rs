@@ -189,9 +189,12 @@ impl PlanRequest {
         let replan = |quick| self.old.replan(&self.path, &self.settings, self.tail, &self.start, self.old_nu, quick);
         let mut law = replan(self.quick);
         // A quick replan keeps the old law's weights and does not search for the peak
-        // target; one that would swing above the target is solved again in full, and the
-        // full law is taken if it swings less and leaves no more residual (or the tolerance).
-        if self.quick && self.settings.peak_target.is_some_and(|p| law.peak_swing() > p.swing) {
+        // target; one that would take a swing below the target above it is solved again in
+        // full, and the full law is taken if it swings less and leaves no more residual (or
+        // the tolerance). Where the swing is above the target already, no law keeps below it.
+        let w = (self.settings.g / self.settings.cable_length).sqrt();
+        let now = (self.start.theta.norm_squared() + (self.start.theta_dot / w).norm_squared()).sqrt();
+        if self.quick && self.settings.peak_target.is_some_and(|p| law.peak_swing() > p.swing && now < p.swing) {
             let full = replan(false);
             let allowed = law.predicted_residual().max(crate::timelaw::RESIDUAL_TOLERANCE);
             if full.peak_swing() < law.peak_swing() && full.predicted_residual() <= allowed {
@@ -432,6 +435,11 @@ impl DrcPlus {
     /// The relative uncertainty of ω new laws record their band for.
     pub fn set_uncertainty(&mut self, rel: f64) {
         self.uncertainty = rel;
+    }
+
+    /// The planned law in force, if any.
+    pub fn law(&self) -> Option<&TimeLaw> {
+        self.law.as_ref()
     }
 
     /// The path parameter of the reference (s); negative before the motion starts.
@@ -943,12 +951,14 @@ impl DrcPlusLoop {
         self.follow_cable_length(h, gains);
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
-            // The peak target is what plain DRC or the plan alone would swing: in the new model.
+            // The peak target is what plain DRC or the plan alone would swing: in the new model,
+            // at the new frequency alone (over the new law's band, test1 with the length 20 %
+            // long ended 1.501× the plan with its replans solved 25 ms late).
             if let Some(t) = r.settings.peak_target {
                 let drc = DrcConfig { gains, ..t.drc.unwrap_or(drc) };
                 let dt = self.controller.law.as_ref().map_or(1e-3, |l| l.dt());
                 let (target, _, _) =
-                    crate::timelaw::PeakTarget::for_model(path, &r.settings, drc, dt, r.tail, t.latest);
+                    crate::timelaw::PeakTarget::for_model(path, &r.settings, drc, (dt, r.tail), t.latest, 0.0);
                 r.settings.peak_target = Some(PeakTarget { drc: t.drc.map(|_| drc), ..target });
             }
         }
@@ -1011,6 +1021,38 @@ impl DrcPlusLoop {
 mod tests {
     use super::*;
     use crate::scenario::Scenario;
+
+    /// Regression: seed 51 of the random family (then with the peak target at the nominal
+    /// frequency alone) ran a law predicted to swing 5.55° where plain DRC swings 4.21° in
+    /// the same model, and swung 5.47° against DRC's 4.12°. A law whose predicted swing
+    /// exceeds the guard's `drc_peak` is not started: from the first step the references
+    /// are plain DRC's, fed the same swing.
+    #[test]
+    fn a_law_that_would_swing_more_than_plain_drc_is_not_started() {
+        let sc = Scenario::test1();
+        let lp = crate::sim::drc_plus_for(&sc, 0.5).unwrap();
+        let mut cfg = lp.controller.cfg.clone();
+        let law = lp.controller.law.clone().unwrap();
+        let peak = law.peak_swing();
+        cfg.law = Some(law);
+        let guard = cfg.guard.as_mut().unwrap();
+        assert!(guard.drc_peak > peak, "test1's own law already swings more than DRC");
+        guard.drc_peak = 0.9 * peak;
+        let mut c = DrcPlus::new(cfg.clone(), 0.5);
+        assert!(
+            matches!(c.fell_back(), Some((_, FallbackReason::Peak { law, drc })) if law == peak && drc < law),
+            "{:?}",
+            c.fell_back()
+        );
+        let mut drc = crate::drc::Drc::new(cfg.drc, -0.5);
+        let (dt, path) = (sc.dt, &sc.path);
+        for k in 1..3000 {
+            let theta = Vector2::new(0.02 * (k as f64 * 3e-3).sin(), 0.0);
+            c.measure(theta);
+            let (a, b) = (c.step(k as f64 * dt, dt, theta, path), drc.step(dt, theta, path));
+            assert_eq!(a.q_ref, b.q_ref, "step {k}");
+        }
+    }
 
     /// The guard's hand-over, step by step: a law planned from the estimated state keeps
     /// running while the swing matches its prediction, and a swing far outside the band

@@ -201,8 +201,15 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // swing less on the way than either, and the guard picks between them where no law
         // ends in time.
         let latest = crate::sweep::COMPLETION_LIMIT * sc.path.end();
-        let (target, off, with_drc) =
-            crate::timelaw::PeakTarget::for_model(&sc.path, &settings, cfg.drc, sc.dt, sc.residual_window, latest);
+        let band = crate::plus::GUARD_PRIOR_UNCERTAINTY;
+        let (target, off, with_drc) = crate::timelaw::PeakTarget::for_model(
+            &sc.path,
+            &settings,
+            cfg.drc,
+            (sc.dt, sc.residual_window),
+            latest,
+            band,
+        );
         let settings = crate::timelaw::LawSettings { peak_target: Some(target), ..settings };
         // The safety net: the law records the band a frequency error may take its swing to.
         let mut guard = crate::plus::Guard::new(meas_std, sc.path.end());

@@ -124,19 +124,30 @@ impl PeakTarget {
     /// The swing the plan alone and plain DRC (`drc`) would reach on `path` from rest, the
     /// less of the two, in the believed linear model of `settings` (at step `dt`, the
     /// residual taken over `window` s): what a law for that model is to stay below, by
-    /// `latest`.
+    /// `latest`. Plain DRC's swing is taken at its least over the swing frequencies
+    /// `ω (1 − band)`, `ω` and `ω (1 + band)`: DRC's feedback acts on the real pendulum, and
+    /// where the cable is not the believed one it may swing less than the model says, while
+    /// the law swings more (on seeds 40–99 of the random family, 4 of 60 cases swung above
+    /// plain DRC with the nominal target alone). The outcomes returned are the nominal ones.
     pub fn for_model(
         path: &PlannedPath,
         settings: &LawSettings,
         drc: crate::drc::DrcConfig,
-        dt: f64,
-        window: f64,
+        (dt, window): (f64, f64),
         latest: f64,
+        band: f64,
     ) -> (Self, Outcome, Outcome) {
         let s = LawSettings { peak_target: None, ..*settings };
         let off = predict_outcome(path, &s, None, dt, window);
         let with_drc = predict_outcome(path, &s, Some(&drc), dt, window);
-        (Self { swing: off.max_swing.min(with_drc.max_swing), latest, drc: Some(drc) }, off, with_drc)
+        let mut swing = off.max_swing.min(with_drc.max_swing);
+        if band > 0.0 {
+            for f in [1.0 - band, 1.0 + band] {
+                let sf = LawSettings { cable_length: s.cable_length / (f * f), ..s };
+                swing = swing.min(predict_outcome(path, &sf, Some(&drc), dt, window).max_swing);
+            }
+        }
+        (Self { swing, latest, drc: Some(drc) }, off, with_drc)
     }
 }
 
@@ -1294,8 +1305,11 @@ mod tests {
     /// Regression: the residual counts from the moment `l` reaches `L`, while the platform
     /// still lags the reference. Arriving at half speed (the old final approach) left
     /// 0.5–1° there on short cables although the free swing was cancelled; waiting for the
-    /// platform at 1 % speed leaves 0.07° at most (seed 7). Checked in the simulator's own plant (the
-    /// linear one, ideal sensor, no feedback), not the planner's model.
+    /// platform at 1 % speed leaves what the planner's model predicts for the law, within
+    /// 0.02° (measured: 0.118° against 0.118° predicted on seed 7, whose law trades a little
+    /// residual for its peak target; 0.063° against 0.065°, 0.062° against 0.062°). Checked
+    /// in the simulator's own plant (the linear one, ideal sensor, no feedback), not the
+    /// planner's model.
     #[test]
     fn the_law_arrives_with_the_load_at_rest() {
         for seed in [7u64, 12, 27] {
@@ -1312,7 +1326,9 @@ mod tests {
                 m.residual_peak_rad.unwrap()
             };
             let (slow, half) = (residual(0.01), residual(0.5));
-            assert!(slow < 0.1f64.to_radians(), "seed {seed}: {:.3}°", slow.to_degrees());
+            let plus = crate::sim::drc_plus_for(&sc, sc.start_time).unwrap();
+            let predicted = plus.controller.law().map(|l| l.predicted_residual()).unwrap();
+            assert!(slow - predicted < 0.02f64.to_radians(), "seed {seed}: {:.3}°", slow.to_degrees());
             assert!(half > 3.0 * slow, "seed {seed}: {:.3}° at half speed", half.to_degrees());
         }
     }

@@ -150,25 +150,6 @@ fn a_law_that_cannot_end_in_time_leaves_the_run_to_plain_drc_or_the_plan() {
     assert!(plus.samples.iter().zip(&other.samples).all(|(a, b)| a.q_ref == b.q_ref));
 }
 
-/// Regression: seed 51 of the random family (8.2 s of plan on a 1.3 m cable) swung 5.47°
-/// under drc-plus against plain DRC's 4.12°: no law the planner found kept below DRC's
-/// swing in the believed model (5.55° against 4.21°), and the law ran anyway. Such a law is
-/// now not started: the run is plain DRC's, step for step. (Seed 51 is outside the seeds
-/// the other tests and the planner's constants were tuned on.)
-#[test]
-fn a_law_that_would_swing_more_than_plain_drc_is_not_started() {
-    let sc = craneswing_control::random::random_case(51).scenario;
-    let plus = simulate(&sc, Controller::DrcPlus).unwrap();
-    let Some(PlusEvent::FellBack { reason: FallbackReason::Peak { law, drc }, l, .. }) = plus.plus_events.first()
-    else {
-        panic!("no fallback: {:?}", plus.plus_events)
-    };
-    assert!(law > drc && *l < 0.0, "{law} vs {drc} at l = {l}");
-    let other = simulate(&sc, Controller::Drc).unwrap();
-    assert_eq!(plus.metrics, other.metrics);
-    assert!(plus.samples.iter().zip(&other.samples).all(|(a, b)| a.q_ref == b.q_ref));
-}
-
 /// Regression: seed 99 of the random family (9.8 s of plan, the cable believed 11 % long)
 /// swung 2.0° under drc-plus against plain DRC's 1.07°. The frequency was identified at
 /// 6.6 s, and the law replanned for it from the swinging state predicted 2.2° against the
