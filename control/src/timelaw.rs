@@ -127,8 +127,9 @@ impl PeakTarget {
     /// `latest`. Plain DRC's swing is taken at its least over the swing frequencies
     /// `ω (1 − band)`, `ω` and `ω (1 + band)`: DRC's feedback acts on the real pendulum, and
     /// where the cable is not the believed one it may swing less than the model says, while
-    /// the law swings more (on seeds 40–99 of the random family, 4 of 60 cases swung above
-    /// plain DRC with the nominal target alone). The outcomes returned are the nominal ones.
+    /// the law swings more (on seeds 40–99 of the random family, 3 of 60 cases swung above
+    /// plain DRC with the nominal target alone, 2 with the ±12 % band). The outcomes returned
+    /// are the nominal ones.
     pub fn for_model(
         path: &PlannedPath,
         settings: &LawSettings,
