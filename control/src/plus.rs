@@ -192,7 +192,7 @@ impl PlanRequest {
         // target; one that would take a swing below the target above it is solved again in
         // full, and the full law is taken if it swings less and leaves no more residual (or
         // the tolerance). Where the swing is above the target already, no law keeps below it.
-        let w = (self.settings.g / self.settings.cable_length).sqrt();
+        let w = self.settings.wn();
         let now = (self.start.theta.norm_squared() + (self.start.theta_dot / w).norm_squared()).sqrt();
         if self.quick && self.settings.peak_target.is_some_and(|p| law.peak_swing() > p.swing && now < p.swing) {
             let full = replan(false);
@@ -930,7 +930,7 @@ impl DrcPlusLoop {
         let est =
             est.filter(|e| previous.is_some_and(|p| (p.omega - e.omega).abs() <= 2.0 * p.omega_std.max(e.omega_std)))?;
         let settings = self.controller.cfg.replan?.settings;
-        let now = (settings.g / settings.cable_length).sqrt();
+        let now = settings.wn();
         // The quantised sensor biases estimates by up to ~2.5 % (seen on a 33 s path with the
         // length exact), more than σ says: a 1 % floor under σ for the 3σ test.
         let sigma = est.omega_std.hypot(0.01 * est.omega);

@@ -38,7 +38,7 @@ const FINE_DL: f64 = 0.005;
 const SOFTNESS_PER_RAD2: f64 = 1.34e6;
 /// Most solver steps in a replan.
 const REPLAN_ITERATIONS: usize = 150;
-/// A peak target is met with this margin: the law aims at 85 % of it, leaving the rest
+/// A peak target is met with this margin: the law aims at 80 % of it, leaving the rest
 /// for the model's errors and DRC's corrections.
 const PEAK_MARGIN: f64 = 0.8;
 /// Largest swing weight (s/deg²) and the factor between the continuation's steps when the
@@ -153,7 +153,7 @@ impl PeakTarget {
 }
 
 impl LawSettings {
-    fn wn(&self) -> f64 {
+    pub(crate) fn wn(&self) -> f64 {
         (self.g / self.cable_length).sqrt()
     }
 }
