@@ -899,7 +899,9 @@ impl Cells {
 /// at cell k is `|P_k| · scale / h`) and its gradient.
 struct Eval {
     v: DVector<f64>,
-    jac: Vec<DVector<f64>>,
+    /// ∂V/∂δ: one column per candidate (one matrix, so that the solver's sums over the
+    /// candidates allocate nothing).
+    jac: DMatrix<f64>,
     envelope: f64,
     envelope_grad: Vec<f64>,
 }
@@ -939,9 +941,7 @@ impl Problem<'_> {
         let parts = if parts.is_empty() { std::slice::from_ref(&nominal) } else { &parts[..] };
         let rows = 4 * parts.len();
         let v = DVector::from_iterator(rows, parts.iter().flat_map(|p| p.v.iter().copied()));
-        let jac = (0..dwell.len())
-            .map(|j| DVector::from_iterator(rows, parts.iter().flat_map(|p| p.jac[j].iter().copied())))
-            .collect();
+        let jac = DMatrix::from_fn(rows, dwell.len(), |r, j| parts[r / 4].jac[j][r % 4]);
         Eval { v, jac, envelope: nominal.envelope, envelope_grad: nominal.envelope_grad }
     }
 
@@ -1077,8 +1077,9 @@ impl Problem<'_> {
                     let mut jjt = DMatrix::zeros(rows, rows);
                     let mut jc = DVector::zeros(rows);
                     for j in (0..m).filter(|&j| free[j]) {
-                        jjt += &ev.jac[j] * ev.jac[j].transpose();
-                        jc += &ev.jac[j] * cost[j];
+                        let col = ev.jac.column(j);
+                        jjt.ger(1.0, &col, &col, 1.0);
+                        jc.axpy(cost[j], &col, 1.0);
                     }
                     // Δ_j = −ρ (c_j + J_jᵀ ν), with ν from (ρ J_F J_Fᵀ + I/μ) ν = V − ρ J_F c_F:
                     // the step of cᵀΔ + |Δ|²/2ρ + μ|V + JΔ|²/2.
@@ -1088,7 +1089,7 @@ impl Problem<'_> {
                     let nu = inv * (&ev.v - jc * rho);
                     let mut changed = false;
                     for j in 0..m {
-                        step[j] = if free[j] { -rho * (cost[j] + ev.jac[j].dot(&nu)) } else { 0.0 };
+                        step[j] = if free[j] { -rho * (cost[j] + ev.jac.column(j).dot(&nu)) } else { 0.0 };
                         // A dwell at its lower bound that would go below stays there.
                         if free[j] && dwell[j] <= lower[j] && step[j] < 0.0 {
                             free[j] = false;
@@ -1269,7 +1270,7 @@ mod tests {
                     ev.envelope_grad[j]
                 );
                 let fdv = (&ev2.v - &ev.v) / 1e-6;
-                assert!((&fdv - &ev.jac[j]).norm() < 1e-4, "V j {j}: {fdv} vs {}", ev.jac[j]);
+                assert!((&fdv - ev.jac.column(j)).norm() < 1e-4, "V j {j}: {fdv} vs {}", ev.jac.column(j));
             }
         }
     }
