@@ -1006,19 +1006,23 @@ impl Problem<'_> {
         // path. ∇f = g(P) P with g = 2 (1 − c/|P|)₊. dP_i/dδ_j = −iω (P_i − Q_j) for every
         // sum after dwell j, so d Σ f(P_i)/dδ_j = Q_j · rot(Σ_i g_i P_i); a mean's
         // denominator grows by 1/dl.
+        // |P| once for both penalties (the norms took a tenth of a plan's time).
+        let partial_norm: Vec<f64> = partial.iter().map(|p| p.norm()).collect();
+        let before_norm: Vec<f64> = before.iter().map(|q| q.norm()).collect();
         let penalty = |c: f64, per_period: bool| -> (f64, Vec<f64>) {
             let (weight_sum, growing) = if per_period {
                 (std::f64::consts::TAU / wn / dl, 0.0)
             } else {
                 (n as f64 + dwell.iter().sum::<f64>() / dl, 1.0)
             };
-            let f = |p: &Vector4<f64>| {
-                let e = (p.norm() - c).max(0.0);
+            // f and g of |P|.
+            let f = |norm: f64| {
+                let e = (norm - c).max(0.0);
                 e * e
             };
-            let g = |p: &Vector4<f64>| if c == 0.0 { 2.0 } else { 2.0 * (1.0 - c / p.norm().max(1e-300)).max(0.0) };
-            let e = (partial.iter().map(f).sum::<f64>()
-                + before.iter().zip(dwell).map(|(q, d)| f(q) * d / dl).sum::<f64>())
+            let g = |norm: f64| if c == 0.0 { 2.0 } else { 2.0 * (1.0 - c / norm.max(1e-300)).max(0.0) };
+            let e = (partial_norm.iter().map(|p| f(*p)).sum::<f64>()
+                + before_norm.iter().zip(dwell).map(|(q, d)| f(*q) * d / dl).sum::<f64>())
                 / weight_sum;
             let mut grad = vec![0.0; m];
             let mut suffix_p = Vector4::zeros();
@@ -1026,11 +1030,11 @@ impl Problem<'_> {
             for jj in (0..m).rev() {
                 while k > 0 && cells.mid[k - 1] >= candidates[jj] {
                     k -= 1;
-                    suffix_p += partial[k] * g(&partial[k]);
+                    suffix_p += partial[k] * g(partial_norm[k]);
                 }
-                let q = before[jj];
-                grad[jj] = (q.dot(&rot(suffix_p)) + f(&q) / dl - growing * e / dl) / weight_sum;
-                suffix_p += q * (g(&q) * dwell[jj] / dl);
+                let (q, q_norm) = (before[jj], before_norm[jj]);
+                grad[jj] = (q.dot(&rot(suffix_p)) + f(q_norm) / dl - growing * e / dl) / weight_sum;
+                suffix_p += q * (g(q_norm) * dwell[jj] / dl);
             }
             (e, grad)
         };
