@@ -228,7 +228,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     let deg = 180.0 / std::f64::consts::PI;
     let n = rows.len();
     let mut md = format!(
-        "\n## Random paths ({n} seeded cases)\n\n`craneswing_control::random`: 2–5 segments of 0.05–1.5 m at 0.03–0.3 m/s, cables 0.3–3 m, the controller's length up to ±15 % off, 1–3 frames of latency, 0–2 mrad of noise. Seeds 0–{}.\n\n",
+        "\n## Random paths ({n} seeded cases)\n\n`craneswing_control::random`: 2–5 segments of 0.05–1.5 m at 0.03–0.3 m/s, cables 0.3–3 m, the controller's length up to ±15 % off, 1–3 frames of latency, 0–2 mrad of noise. Seeds 0–{}; run one again, with plots: `craneswing simulate --scenario random-<seed> --out DIR`.\n\n",
         n.saturating_sub(1)
     );
     let verdicts: Vec<_> = rows.iter().map(|r| r.verdict()).collect();

@@ -238,4 +238,18 @@ fn sweep_writes_the_study() {
     let random = std::fs::read_to_string(dir.join("random.csv")).unwrap();
     assert_eq!(random.lines().count(), 1 + 2 * 3, "{random}");
     assert!(dir.join("sweep_random.png").exists());
+    // A case runs again on its own by its seed, with the numbers of its row.
+    let row: Vec<&str> =
+        random.lines().find(|l| l.starts_with("1,") && l.contains(",drc-plus,")).unwrap().split(',').collect();
+    let out = craneswing()
+        .args(["simulate", "--scenario", "random-1", "--controller", "drc-plus", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["scenario"], "random-1");
+    for (key, col) in [("max_swing_rad", 9), ("residual_peak_rad", 10), ("completion_s", 11)] {
+        let (run, sweep) = (v[key].as_f64().unwrap(), row[col].parse::<f64>().unwrap());
+        assert!((run - sweep).abs() <= 1e-6 * sweep.abs(), "{key}: {run} alone, {sweep} in the sweep");
+    }
 }

@@ -190,12 +190,17 @@ impl Scenario {
         Self::base("test2", PlannedPath::FigureEight(FigureEight::test2()), 1e-2)
     }
 
-    /// A built-in by name.
+    /// A built-in by name: `test1`, `test2`, or `random-<seed>`, the random family's case
+    /// of that seed ([`crate::random::random_case`]), so that a row of the random-path
+    /// study can be run again on its own, with plots.
     pub fn builtin(name: &str) -> Option<Self> {
         match name {
             "test1" => Some(Self::test1()),
             "test2" => Some(Self::test2()),
-            _ => None,
+            _ => {
+                let seed = name.strip_prefix("random-")?.parse::<u64>().ok()?;
+                Some(crate::random::random_case(seed).scenario)
+            }
         }
     }
 
@@ -940,6 +945,19 @@ mod tests {
         assert!((sc.plan_end() - 2.0).abs() < 1e-12);
         assert_eq!(sc.controller.lambda, 1e-4);
         assert_eq!(sc.plant.cable_length, 0.95);
+    }
+
+    /// `random-<seed>` names the random family's case of that seed (the sweep's rows), and
+    /// nothing else that starts so.
+    #[test]
+    fn a_random_case_is_a_builtin_by_its_seed() {
+        let sc = Scenario::builtin("random-31").expect("a built-in");
+        assert_eq!(sc, crate::random::random_case(31).scenario);
+        assert_eq!(sc.name, "random-31");
+        assert_ne!(sc, Scenario::builtin("random-32").expect("a built-in"));
+        for name in ["random-", "random-x", "random--1", "random31", "test3"] {
+            assert!(Scenario::builtin(name).is_none(), "{name}");
+        }
     }
 
     #[test]

@@ -40,7 +40,7 @@ pub fn load_scenario(spec: &str) -> Result<Scenario> {
     }
     let path = Path::new(spec);
     if !path.exists() {
-        bail!("scenario `{spec}` is neither a built-in (test1, test2) nor an existing file");
+        bail!("scenario `{spec}` is neither a built-in (test1, test2, random-<seed>) nor an existing file");
     }
     let text = std::fs::read_to_string(path).with_context(|| format!("reading scenario {}", path.display()))?;
     Ok(Scenario::from_toml_str(&text, &path.display().to_string())?)

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
-    /// Built-in scenario (`test1`, `test2`) or a scenario TOML file.
+    /// Built-in scenario (`test1`, `test2`, `random-<seed>`: a case of the random-path study) or a scenario TOML file.
     #[arg(long, default_value = "test1")]
     scenario: String,
     /// Controllers to run: off, drc, drc-plus, zv, zvd, ei, or all (comma-separated list allowed).
