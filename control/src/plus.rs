@@ -111,6 +111,20 @@ pub const GUARD_RELATIVE: f64 = 0.5;
 pub const GUARD_COMPLETION_CAP: f64 = 2.5;
 /// Least excitation ([`excitation`]) of an estimate that identification adopts.
 pub const MIN_EXCITATION: f64 = 5.0;
+/// Relative bias of ω the sensor's quantisation may leave in an estimate at
+/// [`MIN_EXCITATION`]; it shrinks as 1/excitation above. (On the long, slow move with
+/// the length exact, the first windows that qualify, at excitation 5–6, were 0.6–1.8 % off.)
+pub const QUANTISATION_BIAS: f64 = 0.01;
+/// After an identification, the peak target is plain DRC's swing at its least over
+/// ω(1 ± this) around the new frequency, about three standard deviations of the estimates
+/// adopted (σ 0.3–1 %). DRC's swing in the model is sensitive to the phase at which it meets
+/// each corner and the end, and the real run is not in that phase: on seed 1 of the random
+/// family, with the length identified exactly, plain DRC swings 3.57° in the model and 2.43°
+/// for real, and a law aiming below 3.57° swung 2.52° (1.91° with this band). A band of 3 %
+/// made test1 with the length 20 % long and its replans solved 25 ms late end at 1.5002×
+/// the plan (`control/tests/runtime.rs`); 12 % (the prior band) made test1 with the length
+/// 10 % short end at 1.60×.
+pub const IDENTIFIED_BAND: f64 = 0.02;
 
 impl Guard {
     /// The defaults for a sensor of noise σ `sensor_std` (rad) and a plan of `plan_s` s.
@@ -931,14 +945,16 @@ impl DrcPlusLoop {
             est.filter(|e| previous.is_some_and(|p| (p.omega - e.omega).abs() <= 2.0 * p.omega_std.max(e.omega_std)))?;
         let settings = self.controller.cfg.replan?.settings;
         let now = settings.wn();
-        // The quantised sensor biases estimates by up to ~2.5 % (seen on a 33 s path with the
-        // length exact), more than σ says: a 1 % floor under σ for the 3σ test.
-        let sigma = est.omega_std.hypot(0.01 * est.omega);
+        // The quantised sensor biases estimates more than σ says, the more the less the swing
+        // spans the steps: a floor under σ for the 3σ test, QUANTISATION_BIAS at the least
+        // excitation adopted and shrinking as 1/excitation above it.
+        let excitation = excitation(&est, cfg.sensor_std);
+        let bias = QUANTISATION_BIAS * cfg.min_excitation / excitation.max(cfg.min_excitation);
+        let sigma = est.omega_std.hypot(bias * est.omega);
         if (est.omega / now - 1.0).abs() <= cfg.threshold || (est.omega - now).abs() <= 3.0 * sigma {
             return None;
         }
         let h = settings.g / (est.omega * est.omega);
-        let excitation = excitation(&est, cfg.sensor_std);
         let drc = self.controller.cfg.drc;
         self.adoption = Some(Adoption {
             replan: self.controller.cfg.replan,
@@ -952,13 +968,18 @@ impl DrcPlusLoop {
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
             // The peak target is what plain DRC or the plan alone would swing: in the new model,
-            // at the new frequency alone (over the new law's band, test1 with the length 20 %
-            // long ended 1.501× the plan with its replans solved 25 ms late).
+            // at its least over the frequencies within IDENTIFIED_BAND of the new one.
             if let Some(t) = r.settings.peak_target {
                 let drc = DrcConfig { gains, ..t.drc.unwrap_or(drc) };
                 let dt = self.controller.law.as_ref().map_or(1e-3, |l| l.dt());
-                let (target, _, _) =
-                    crate::timelaw::PeakTarget::for_model(path, &r.settings, drc, (dt, r.tail), t.latest, 0.0);
+                let (target, _, _) = crate::timelaw::PeakTarget::for_model(
+                    path,
+                    &r.settings,
+                    drc,
+                    (dt, r.tail),
+                    t.latest,
+                    IDENTIFIED_BAND,
+                );
                 r.settings.peak_target = Some(PeakTarget { drc: t.drc.map(|_| drc), ..target });
             }
         }

@@ -243,8 +243,9 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         sc.path.start(),
     );
     // Identification searches h × 0.6 … 1.8 around the belief (ω × 0.75 … 1.3), adopts an
-    // estimate known to 2 % that fits to the sensor's noise and differs by more than 3 %, and
-    // keeps explicit or LQR gains.
+    // estimate known to 2 % that fits to the sensor's noise and differs by more than 1 % and
+    // 3σ (with the quantisation's bias floor, `plus::QUANTISATION_BIAS`), and keeps explicit
+    // or LQR gains.
     let identify = (planned && sc.controller.plus_identify).then(|| {
         let id = crate::plus::Identify {
             band: (wn * 0.75, wn * 1.3),
@@ -252,7 +253,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             window: 3.0,
             max_std: 0.02,
             max_residual: 3.0 * meas_std,
-            threshold: 0.03,
+            threshold: 0.01,
             sensor_std: meas_std,
             min_excitation: crate::plus::MIN_EXCITATION,
             xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),

@@ -232,3 +232,20 @@ fn the_guard_leaves_an_obstacle_to_drc_on_the_deviation() {
     assert!(plus.samples[i0 + 2000..].iter().all(|s| s.contact), "the load left the barrier");
     assert!(plus.metrics.completion_s.is_none(), "pushed through: {:?}", plus.metrics);
 }
+
+/// Regression: seed 75 of the random family (a 0.83 m cable believed 3.3 % long, swinging
+/// 4° on the way) left 0.56° and swung 4.18° against plain DRC's 4.10°. Its estimates were
+/// known to 0.4 % (excitation 13–25) but 2 % off the belief, inside the 3 % that
+/// identification used to ignore, and under the 1 % bias floor that held at any excitation.
+/// Corrections above 1 % are now taken, with the floor shrinking as 1/excitation
+/// (`plus::QUANTISATION_BIAS`). Measured: the length identified to 1.3 % (0.816 m for
+/// 0.826 m; believed 0.853 m), 0.11° residual, 3.32° max.
+#[test]
+fn a_well_excited_estimate_two_percent_off_is_adopted() {
+    let case = craneswing_control::random::random_case(75);
+    let truth = case.scenario.plant.cable_length;
+    let r = random_row(75).unwrap();
+    let adopted = identified(&r.events);
+    assert!(adopted.iter().any(|(h, _)| (h / truth - 1.0).abs() < 0.02), "{adopted:?} (true {truth} m)");
+    assert!(r.verdict().all(), "{}", describe(&r));
+}

@@ -40,6 +40,9 @@ fn drc_plus_meets_the_goals_on_test1_and_test2() {
 /// residual / completion / path dev): test1 h×0.8: 1.45° / 0.15° / 1.44× / 0.22 mm (DRC max
 /// 1.67°); h×1.2: 1.616° / 0.19° / 1.49× / 0.23 mm (DRC 1.618°: the thinnest margin of all).
 /// test2 h×0.8: 1.35° / 0.18° / 1.33×; h×1.2: 1.36° / 0.16° / 1.40× (DRC 2.42° and 2.33°).
+/// Two path deviations this close (m) are the same inner-loop lag on the same stretch.
+const SAME_LAG_M: f64 = 1e-8;
+
 #[test]
 fn drc_plus_meets_the_goals_with_a_20_percent_length_error() {
     for base in [Scenario::test1(), Scenario::test2()] {
@@ -49,7 +52,10 @@ fn drc_plus_meets_the_goals_with_a_20_percent_length_error() {
             let tag = format!("{} h×{h_err}", sc.name);
             assert!(plus.residual_peak_rad.unwrap() <= 0.3f64.to_radians(), "{tag}: {plus:?}");
             assert!(plus.max_swing_rad < drc.max_swing_rad, "{tag}: {plus:?} vs {drc:?}");
-            assert!(plus.path_dev_m <= off.path_dev_m, "{tag}: {plus:?} vs {off:?}");
+            // On test2 (no vertices) both run the figure eight's fastest stretch at the plan's
+            // speed, with the same inner-loop lag: equal to within numerics (2 nm apart with
+            // the length 20 % short).
+            assert!(plus.path_dev_m <= off.path_dev_m + SAME_LAG_M, "{tag}: {plus:?} vs {off:?}");
             assert!(plus.completion_s.unwrap() <= 1.5 * sc.plan_end(), "{tag}: {plus:?}");
         }
     }
