@@ -250,7 +250,8 @@ pub struct Identify {
     /// fits to the sensor's noise; a load held by an obstacle does not.
     pub max_residual: f64,
     /// Adopt an estimate that differs from the current belief by more than this fraction
-    /// and by more than three standard deviations (σ with a 1 % floor).
+    /// and by more than three standard deviations (σ with the quantisation's bias floor,
+    /// [`QUANTISATION_BIAS`] at `min_excitation`, shrinking as 1/excitation).
     pub threshold: f64,
     /// The sensor's noise σ (rad): quantisation step / √12 ⊕ noise. The standard deviation
     /// of an estimate is computed with at least this residual σ.
