@@ -228,8 +228,11 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     let deg = 180.0 / std::f64::consts::PI;
     let n = rows.len();
     let mut md = format!(
-        "\n## Random paths ({n} seeded cases)\n\n`craneswing_control::random`: 2–5 segments of 0.05–1.5 m at 0.03–0.3 m/s, cables 0.3–3 m, the controller's length up to ±15 % off, 1–3 frames of latency, 0–2 mrad of noise. Seeds 0–{}; run one again, with plots: `craneswing simulate --scenario random-<seed> --out DIR`.\n\n",
-        n.saturating_sub(1)
+        "\n## Random paths ({n} seeded cases)\n\n`craneswing_control::random`: 2–5 segments of 0.05–1.5 m at 0.03–0.3 m/s, cables 0.3–3 m, the controller's length up to ±15 % off, 1–3 frames of latency, 0–2 mrad of noise. Seeds {}; run one again, with plots: `craneswing simulate --scenario random-<seed> --out DIR`.\n\n",
+        match (rows.first(), rows.last()) {
+            (Some(a), Some(b)) => format!("{}–{}", a.case.seed, b.case.seed),
+            _ => "none".to_string(),
+        }
     );
     let verdicts: Vec<_> = rows.iter().map(|r| r.verdict()).collect();
     let count = |f: &dyn Fn(&craneswing_control::sweep::Verdict) -> bool| verdicts.iter().filter(|v| f(v)).count();

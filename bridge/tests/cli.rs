@@ -212,7 +212,11 @@ fn show_draws_camera_windows_on_a_display() {
 #[test]
 fn sweep_writes_the_study() {
     let dir = scratch("sweep");
-    let out = craneswing().args(["simulate", "--sweep", "--random-cases", "2", "--out"]).arg(&dir).output().unwrap();
+    let out = craneswing()
+        .args(["simulate", "--sweep", "--random-from", "1", "--random-cases", "2", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
@@ -234,7 +238,7 @@ fn sweep_writes_the_study() {
     assert!(std::fs::read_to_string(dir.join("sweep.md")).unwrap().contains("## test2: mass_ratio"));
     // The random-path study: one row per case and controller, its table and its plot.
     let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
-    assert!(md.contains("## Random paths (2 seeded cases)"), "{md}");
+    assert!(md.contains("## Random paths (2 seeded cases)") && md.contains("Seeds 1–2;"), "{md}");
     let random = std::fs::read_to_string(dir.join("random.csv")).unwrap();
     assert_eq!(random.lines().count(), 1 + 2 * 3, "{random}");
     assert!(dir.join("sweep_random.png").exists());

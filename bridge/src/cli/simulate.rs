@@ -35,10 +35,21 @@ pub struct SimulateArgs {
     /// off, drc and drc-plus on (0: none).
     #[arg(long, default_value_t = craneswing_control::sweep::RANDOM_CASES)]
     random_cases: u64,
+    /// With --sweep: the random-path study's first seed (it runs FROM, FROM + 1, …). A range
+    /// nobody has looked at is a held-out set.
+    #[arg(long, default_value_t = 0)]
+    random_from: u64,
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
     if a.sweep {
+        let Some(end) = a.random_from.checked_add(a.random_cases) else {
+            anyhow::bail!(
+                "--random-from {} with --random-cases {} runs past the last seed",
+                a.random_from,
+                a.random_cases
+            );
+        };
         let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out/sweep"));
         let pb = progress_bar(0, "sweep");
         let rows = craneswing_control::sweep::sweep(&[Scenario::test1(), Scenario::test2()], &mut |d, t| {
@@ -47,7 +58,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         })?;
         pb.finish_and_clear();
         let pb = progress_bar(0, "random paths");
-        let random = craneswing_control::sweep::random_study(0..a.random_cases, &mut |d, t| {
+        let random = craneswing_control::sweep::random_study(a.random_from..end, &mut |d, t| {
             pb.set_length(t as u64);
             pb.set_position(d as u64);
         })?;
