@@ -144,7 +144,7 @@ impl PeakTarget {
         let mut swing = off.max_swing.min(with_drc.max_swing);
         if band > 0.0 {
             for f in [1.0 - band, 1.0 + band] {
-                let sf = LawSettings { cable_length: s.cable_length / (f * f), ..s };
+                let sf = s.faster(f);
                 swing = swing.min(predict_outcome(path, &sf, Some(&drc), dt, window).max_swing);
             }
         }
@@ -155,6 +155,11 @@ impl PeakTarget {
 impl LawSettings {
     pub(crate) fn wn(&self) -> f64 {
         (self.g / self.cable_length).sqrt()
+    }
+
+    /// The same settings for a pendulum `f` times as fast: cable length h/f².
+    fn faster(&self, f: f64) -> Self {
+        Self { cable_length: self.cable_length / (f * f), ..*self }
     }
 }
 
@@ -611,7 +616,7 @@ impl TimeLaw {
         let cells = Cells::new(path, l0, &at);
         let at_freq = |f: f64| {
             // The same start seen by a pendulum f times as fast (cable length h/f²).
-            let s = LawSettings { cable_length: settings.cable_length / (f * f), ..*settings };
+            let s = settings.faster(f);
             (wn * f, start.equivalent_sum(&s) / cells.scale)
         };
         let robust = if settings.robustness > 0.0 {
@@ -818,7 +823,7 @@ impl TimeLaw {
     pub fn with_uncertainty(mut self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, rel: f64) -> Self {
         let n = self.theta.len();
         let at = |f: f64| {
-            let sf = LawSettings { cable_length: s.cable_length / (f * f), ..*s };
+            let sf = s.faster(f);
             self.predict(path, &sf, start, n)
         };
         let (lo, hi) = (at(1.0 - rel), at(1.0 + rel));
