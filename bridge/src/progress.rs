@@ -29,13 +29,8 @@ pub struct DelayedBar {
 }
 
 impl DelayedBar {
-    /// A hidden bar labelled `what`, counting `unit`s.
-    pub fn new(what: &str, unit: &str, quiet: bool) -> Self {
-        Self::preparing(what, what, unit, quiet)
-    }
-
-    /// [`Self::new`], labelled `before` until the first [`Self::update`] (the work before
-    /// the counting starts), then `what`.
+    /// A hidden bar counting `unit`s, labelled `before` until the first [`Self::update`]
+    /// (the work before the counting starts), then `what`.
     pub fn preparing(before: &str, what: &str, unit: &str, quiet: bool) -> Self {
         let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
         let template = format!("{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{elapsed}}, eta {{eta}})");
