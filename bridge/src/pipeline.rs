@@ -28,9 +28,8 @@ use crate::error::{BridgeError, Result};
 use crate::protocol::{Packet, Reference, SequenceFilter};
 use crate::rt::{RealtimeOutcome, RealtimeRequest};
 use crate::stats::LatencyStats;
-use craneswing_control::plus::PlanRequest;
+use craneswing_control::plus::{PlanRequest, SolvedPlan};
 use craneswing_control::runtime::{flags, EndReason, Runtime, RuntimeSettings, Tick};
-use craneswing_control::timelaw::TimeLaw;
 use craneswing_control::{Controller, Scenario};
 use craneswing_link::{ClockedSession, LinkError, LinkKind, RobotFrame, RobotSocket, SessionConfig};
 use craneswing_vision::calibrate::axis_name;
@@ -565,14 +564,14 @@ fn show_progress<T>(cfg: &PipelineConfig, control: &std::thread::JoinHandle<T>, 
 /// the loop hands out requests and puts the laws in force when they come back.
 struct Planner {
     requests: crossbeam_channel::Sender<(u64, PlanRequest)>,
-    laws: crossbeam_channel::Receiver<(u64, TimeLaw)>,
+    laws: crossbeam_channel::Receiver<(u64, SolvedPlan)>,
     handle: std::thread::JoinHandle<()>,
 }
 
 impl Planner {
     fn spawn() -> std::io::Result<Self> {
         let (req_tx, req_rx) = crossbeam_channel::unbounded::<(u64, PlanRequest)>();
-        let (law_tx, law_rx) = crossbeam_channel::unbounded::<(u64, TimeLaw)>();
+        let (law_tx, law_rx) = crossbeam_channel::unbounded::<(u64, SolvedPlan)>();
         let handle = std::thread::Builder::new().name("drc-plus-planner".into()).spawn(move || {
             for (id, req) in req_rx {
                 if law_tx.send((id, req.solve())).is_err() {
@@ -585,8 +584,8 @@ impl Planner {
 
     /// Hand out the runtime's request, put returned laws in force at `t`.
     fn serve(&self, rt: &mut Runtime, t: f64) {
-        while let Ok((id, law)) = self.laws.try_recv() {
-            rt.offer_plan(t, id, law);
+        while let Ok((id, plan)) = self.laws.try_recv() {
+            rt.offer_plan(t, id, plan);
         }
         if let Some(r) = rt.take_plan_request() {
             if self.requests.send(r).is_err() {

@@ -194,21 +194,60 @@ pub struct PlanRequest {
     quick: bool,
     /// Relative uncertainty of ω the new law's band is recorded for (0: none).
     uncertainty: f64,
+    /// After an identification: the peak target in the new model, to compute before the law.
+    retarget: Option<Retarget>,
+}
+
+/// The peak target to compute for the model an identification adopted: plain DRC with these
+/// gains, sampled at `dt`, by `latest` ([`PeakTarget::for_model`] over [`IDENTIFIED_BAND`]).
+/// It runs plain DRC three times over the whole path (test1 0.9 ms, test2 3.2 ms, a 102 s
+/// path 17.5 ms), so it is computed with the law, on the planner's thread, not in the tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Retarget {
+    drc: DrcConfig,
+    dt: f64,
+    latest: f64,
+    /// The target carries plain DRC's law (as the one it replaces did).
+    with_drc: bool,
+}
+
+/// A solved replan: the law, and the peak target it was planned for where the request
+/// computed a new one (after an identification).
+#[derive(Debug, Clone)]
+pub struct SolvedPlan {
+    /// The law.
+    pub law: TimeLaw,
+    /// The peak target in the new model, to keep from here on.
+    pub peak_target: Option<PeakTarget>,
 }
 
 impl PlanRequest {
     /// Solve it: a few to a few tens of ms (`cargo bench --bench control -- drc_plus`); a
-    /// quick one that would swing above the peak target is solved in full as well.
-    pub fn solve(&self) -> TimeLaw {
-        let replan = |quick| self.old.replan(&self.path, &self.settings, self.tail, &self.start, self.old_nu, quick);
+    /// quick one that would swing above the peak target is solved in full as well. After an
+    /// identification the peak target in the new model is computed first.
+    pub fn solve(&self) -> SolvedPlan {
+        let mut settings = self.settings;
+        let peak_target = self.retarget.map(|r| {
+            let (target, _, _) =
+                PeakTarget::for_model(&self.path, &settings, r.drc, (r.dt, self.tail), r.latest, IDENTIFIED_BAND);
+            PeakTarget { drc: r.with_drc.then_some(r.drc), ..target }
+        });
+        if peak_target.is_some() {
+            settings.peak_target = peak_target;
+        }
+        SolvedPlan { law: self.solve_law(&settings), peak_target }
+    }
+
+    fn solve_law(&self, settings: &LawSettings) -> TimeLaw {
+        let replan = |quick| self.old.replan(&self.path, settings, self.tail, &self.start, self.old_nu, quick);
         let mut law = replan(self.quick);
         // A quick replan keeps the old law's weights and does not search for the peak
         // target; one that would take a swing below the target above it is solved again in
         // full, and the full law is taken if it swings less and leaves no more residual (or
         // the tolerance). Where the swing is above the target already, no law keeps below it.
-        let w = self.settings.wn();
+        let w = settings.wn();
         let now = (self.start.theta.norm_squared() + (self.start.theta_dot / w).norm_squared()).sqrt();
-        if self.quick && self.settings.peak_target.is_some_and(|p| law.peak_swing() > p.swing && now < p.swing) {
+        if self.quick && settings.peak_target.is_some_and(|p| law.peak_swing() > p.swing && now < p.swing) {
             let full = replan(false);
             let allowed = law.predicted_residual().max(crate::timelaw::RESIDUAL_TOLERANCE);
             if full.peak_swing() < law.peak_swing() && full.predicted_residual() <= allowed {
@@ -216,7 +255,7 @@ impl PlanRequest {
             }
         }
         if self.uncertainty > 0.0 {
-            law.with_uncertainty(&self.path, &self.settings, &self.start, self.uncertainty)
+            law.with_uncertainty(&self.path, settings, &self.start, self.uncertainty)
         } else {
             law
         }
@@ -565,6 +604,7 @@ impl DrcPlus {
             old_nu: self.nu,
             quick,
             uncertainty: if self.cfg.guard.is_some() { self.uncertainty } else { 0.0 },
+            retarget: None,
         })
     }
 
@@ -756,6 +796,8 @@ pub struct DrcPlusLoop {
     fallback_reported: bool,
     /// The model before the last adoption, while the law it leads to is being solved.
     adoption: Option<Adoption>,
+    /// The peak target the last adoption calls for, until a law planned for it is installed.
+    retarget: Option<Retarget>,
 }
 
 /// What an adoption of a new swing frequency changed, to undo it ([`DrcPlusLoop`]).
@@ -838,6 +880,7 @@ impl DrcPlusLoop {
             last_id: 0,
             fallback_reported: false,
             adoption: None,
+            retarget: None,
         }
     }
 
@@ -865,18 +908,25 @@ impl DrcPlusLoop {
             self.adoption = None;
         }
         let swing = (self.estimator.theta(), self.estimator.theta_dot());
-        let Some(req) = self.controller.plan_request(t, path, swing, self.estimator.platform(), quick) else { return };
+        let Some(mut req) = self.controller.plan_request(t, path, swing, self.estimator.platform(), quick) else {
+            return;
+        };
+        req.retarget = self.retarget;
         if self.defer_replans {
             self.last_id += 1;
             self.pending = Some((self.last_id, t));
             self.request = Some((self.last_id, req));
         } else {
-            let law = req.solve();
-            self.install(t, law);
+            let plan = req.solve();
+            self.install(t, plan);
         }
     }
 
-    fn install(&mut self, t: f64, law: TimeLaw) {
+    fn install(&mut self, t: f64, SolvedPlan { law, peak_target }: SolvedPlan) {
+        if let (Some(p), Some(r)) = (peak_target, &mut self.controller.cfg.replan) {
+            r.settings.peak_target = Some(p);
+            self.retarget = None;
+        }
         // The law an adoption leads to must keep below the peak target, what plain DRC
         // swings in the new model; otherwise the adoption is undone and the law in force
         // runs on.
@@ -911,11 +961,11 @@ impl DrcPlusLoop {
 
     /// A solved replan, put in force at `t` if it is the one awaited; an older one is
     /// dropped.
-    pub fn offer(&mut self, t: f64, id: u64, law: TimeLaw) {
+    pub fn offer(&mut self, t: f64, id: u64, plan: SolvedPlan) {
         if self.pending.is_some_and(|(p, _)| p == id) {
             self.pending = None;
             if !self.controller.ended {
-                self.install(t, law);
+                self.install(t, plan);
             }
         }
     }
@@ -969,20 +1019,15 @@ impl DrcPlusLoop {
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
             // The peak target is what plain DRC or the plan alone would swing: in the new model,
-            // at its least over the frequencies within IDENTIFIED_BAND of the new one.
-            if let Some(t) = r.settings.peak_target {
-                let drc = DrcConfig { gains, ..t.drc.unwrap_or(drc) };
-                let dt = self.controller.law.as_ref().map_or(1e-3, |l| l.dt());
-                let (target, _, _) = crate::timelaw::PeakTarget::for_model(
-                    path,
-                    &r.settings,
-                    drc,
-                    (dt, r.tail),
-                    t.latest,
-                    IDENTIFIED_BAND,
-                );
-                r.settings.peak_target = Some(PeakTarget { drc: t.drc.map(|_| drc), ..target });
-            }
+            // at its least over the frequencies within IDENTIFIED_BAND of the new one. The
+            // replan computes it ([`Retarget`]).
+            let dt = self.controller.law.as_ref().map_or(1e-3, |l| l.dt());
+            self.retarget = r.settings.peak_target.map(|t| Retarget {
+                drc: DrcConfig { gains, ..t.drc.unwrap_or(drc) },
+                dt,
+                latest: t.latest,
+                with_drc: t.drc.is_some(),
+            });
         }
         // The new law's band: three standard deviations, with the bias floor.
         self.controller.set_uncertainty(3.0 * sigma / est.omega);
@@ -1092,7 +1137,7 @@ mod tests {
         }
         let at_rest = (Vector2::zeros(), Vector2::zeros());
         let req = c.plan_request(t, path, at_rest, (path.position(c.l), Vector2::zeros()), false).unwrap();
-        c.install(t, req.solve());
+        c.install(t, req.solve().law);
         t += dt;
         c.step(t, dt, Vector2::zeros(), path);
         assert!(c.fell_back().is_none() && c.replannable());

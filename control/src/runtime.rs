@@ -28,11 +28,10 @@
 
 use crate::drc::{Drc, DrcConfig};
 use crate::error::Result;
-use crate::plus::{DrcPlusLoop, PlanRequest, PlusEvent};
+use crate::plus::{DrcPlusLoop, PlanRequest, PlusEvent, SolvedPlan};
 use crate::scenario::Scenario;
 use crate::shaper::Shaper;
 use crate::sim::{drc_plus_for, scenario_gains, Controller};
-use crate::timelaw::TimeLaw;
 use nalgebra::{Matrix2, Vector2};
 
 /// Default bound on the age of the swing sample in use (s).
@@ -389,9 +388,9 @@ impl Runtime {
     }
 
     /// A solved replan handed back at `t` (s); put in force if it is the one awaited.
-    pub fn offer_plan(&mut self, t: f64, id: u64, law: TimeLaw) {
+    pub fn offer_plan(&mut self, t: f64, id: u64, plan: SolvedPlan) {
         if let Outer::Plus(p) = &mut self.outer {
-            p.offer(t, id, law);
+            p.offer(t, id, plan);
         }
     }
 

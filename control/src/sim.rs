@@ -343,7 +343,7 @@ pub fn simulate_with(
     let n_max = (rt_max_time(&settings) / dt).ceil() as usize + 1;
     let mut samples = Vec::with_capacity(n_max);
     let mut flags = Vec::with_capacity(n_max);
-    let mut pending: std::collections::VecDeque<(f64, u64, crate::timelaw::TimeLaw)> = Default::default();
+    let mut pending: std::collections::VecDeque<(f64, u64, crate::plus::SolvedPlan)> = Default::default();
     let mut q_ref = sc.path.start();
     let mut k = 0u64;
     let mut record = |t: f64, plant: &Plant, meas, tau, l, q_ref, f| {
@@ -385,8 +385,8 @@ pub fn simulate_with(
         }
         if let Some(delay) = replan_delay {
             while pending.front().is_some_and(|p| p.0 <= t + 1e-12) {
-                if let Some((_, id, law)) = pending.pop_front() {
-                    rt.offer_plan(t, id, law);
+                if let Some((_, id, plan)) = pending.pop_front() {
+                    rt.offer_plan(t, id, plan);
                 }
             }
             if let Some((id, req)) = rt.take_plan_request() {
