@@ -354,6 +354,8 @@ pub struct DrcPlus {
     still_since: f64,
     /// Time (s) the planned law was held for and has not made up yet.
     owed: f64,
+    /// A law installed late waits here (path parameter, s) until its `l` passes it.
+    l_floor: Option<f64>,
     /// The motion has started (ν reached 0 once). After a replan ν may go below 0 again
     /// when DRC backs up; that is not the wait before the start.
     started: bool,
@@ -416,6 +418,7 @@ impl DrcPlus {
             planned_at: t0,
             still_since: t0,
             owed: 0.0,
+            l_floor: None,
             started: false,
             ended: false,
             backoff: 0.0,
@@ -608,14 +611,22 @@ impl DrcPlus {
         })
     }
 
-    /// Put `law` in force at `t`. The law's
-    /// clock starts where it reaches the current `l`, so the reference does not jump
-    /// when the law was solved while the old one ran on.
-    pub fn install(&mut self, t: f64, law: TimeLaw) {
+    /// Put `law`, planned from the state at `t_planned`, in force at `t`. Solved elsewhere,
+    /// it comes back after the old law ran on for `t − t_planned`, and the reference must
+    /// not jump: where the law would have reached the current `l` by now, its clock starts
+    /// there and the time it is behind is owed (made up inside its dwells); where it would
+    /// not have (it dwells first), its clock starts at `t − t_planned` and the reference
+    /// waits at the current `l` until the law passes it. Starting the clock where the law
+    /// reaches `l` skipped a dwell the law began with: on `random-73` with replans 25 ms
+    /// late, 0.7 mm of path took the clock 0.225 s on and the guard fell back.
+    pub fn install(&mut self, t: f64, t_planned: f64, law: TimeLaw) {
         if self.fallback.is_some() {
             return;
         }
-        let nu = if self.l > law.l_at(0.0) { law.clock_at(self.l) } else { 0.0 };
+        let elapsed = (t - t_planned).max(0.0);
+        let at_l = if self.l > law.l_at(0.0) { law.clock_at(self.l) } else { 0.0 };
+        let (nu, owed, l_floor) =
+            if at_l <= elapsed { (at_l, elapsed - at_l, None) } else { (elapsed, 0.0, Some(self.l)) };
         // While DRC holds the law back (an obstacle) the time is DRC's to spend: no cap.
         if let (Some(g), false) = (self.cfg.guard, self.holding(t)) {
             let end = (t - self.t0) + law.duration() - nu;
@@ -624,8 +635,10 @@ impl DrcPlus {
                 return;
             }
         }
-        // The new law is timed from the state now: nothing is owed to the old one.
-        self.owed = 0.0;
+        // The new law is timed from the state it was planned from: nothing is owed to the
+        // old one.
+        self.owed = owed;
+        self.l_floor = l_floor;
         self.from_estimate = true;
         self.deviation_replan = false;
         self.law = Some(law);
@@ -714,7 +727,9 @@ impl DrcPlus {
         } else if let (false, Some(law)) = (self.ended, &self.law) {
             // ν̇ = 1 − τ̇ with eq. (13) on the planned velocity dq/dν = β(l) dl/dν, acting on the
             // swing the plan did not predict.
-            beta = path.beta(self.l) * law.speed_at(self.nu);
+            // While the reference waits for a law installed late to pass it, it does not move.
+            let waiting = self.l_floor.is_some_and(|f| law.l_at(self.nu) < f);
+            beta = if waiting { Vector2::zeros() } else { path.beta(self.l) * law.speed_at(self.nu) };
             let theta_dev = shrink(theta - law.theta_at(self.nu), self.cfg.deadband);
             let nu_dot;
             (nu_dot, limited) = Self::delayed_rate(&self.cfg.drc, &mut self.tau_dot, 1.0, beta, theta_dev, dt);
@@ -725,7 +740,13 @@ impl DrcPlus {
                 self.nu += catch_up;
                 self.owed -= catch_up;
             }
-            let l = law.l_at(self.nu);
+            let l = match self.l_floor {
+                Some(f) if law.l_at(self.nu) < f => f,
+                _ => {
+                    self.l_floor = None;
+                    law.l_at(self.nu)
+                }
+            };
             if l != self.l {
                 self.still_since = t;
             }
@@ -918,11 +939,12 @@ impl DrcPlusLoop {
             self.request = Some((self.last_id, req));
         } else {
             let plan = req.solve();
-            self.install(t, plan);
+            self.install(t, t, plan);
         }
     }
 
-    fn install(&mut self, t: f64, SolvedPlan { law, peak_target }: SolvedPlan) {
+    /// Put a law planned from the state at `t_planned` in force at `t`.
+    fn install(&mut self, t: f64, t_planned: f64, SolvedPlan { law, peak_target }: SolvedPlan) {
         if let (Some(p), Some(r)) = (peak_target, &mut self.controller.cfg.replan) {
             r.settings.peak_target = Some(p);
             self.retarget = None;
@@ -946,7 +968,7 @@ impl DrcPlusLoop {
             }
         }
         let added_delay = law.added_delay();
-        self.controller.install(t, law);
+        self.controller.install(t, t_planned, law);
         if self.controller.fell_back().is_none() {
             self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay });
         }
@@ -962,10 +984,10 @@ impl DrcPlusLoop {
     /// A solved replan, put in force at `t` if it is the one awaited; an older one is
     /// dropped.
     pub fn offer(&mut self, t: f64, id: u64, plan: SolvedPlan) {
-        if self.pending.is_some_and(|(p, _)| p == id) {
+        if let Some((_, asked)) = self.pending.filter(|(p, _)| *p == id) {
             self.pending = None;
             if !self.controller.ended {
-                self.install(t, plan);
+                self.install(t, asked, plan);
             }
         }
     }
@@ -1137,7 +1159,7 @@ mod tests {
         }
         let at_rest = (Vector2::zeros(), Vector2::zeros());
         let req = c.plan_request(t, path, at_rest, (path.position(c.l), Vector2::zeros()), false).unwrap();
-        c.install(t, req.solve().law);
+        c.install(t, t, req.solve().law);
         t += dt;
         c.step(t, dt, Vector2::zeros(), path);
         assert!(c.fell_back().is_none() && c.replannable());

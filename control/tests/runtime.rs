@@ -159,3 +159,26 @@ fn drc_plus_replans_put_in_force_late_keep_the_goals() {
     assert!((m.completion_s.unwrap() - b.completion_s.unwrap()).abs() <= 0.05);
     assert!(m.path_dev_m <= b.path_dev_m + 1e-5);
 }
+
+/// Regression: a law returned late began with a dwell, and its clock was started where it
+/// reaches the current `l`. On `random-73` (a 0.54 m cable swinging 7°) the law adopted at
+/// 1.80 s came back at 1.825 s; 0.7 mm of path had been run meanwhile, which the new law
+/// only covers after its 0.2 s dwell, so its clock started 0.225 s in, the swing was 0.088 rad
+/// from the prediction there (0.074 allowed) and the guard fell back to plain DRC, which left
+/// 8.4° (in place: 0.25°). Now the clock starts at the time since the request and the
+/// reference waits at the current `l` until the law passes it.
+#[test]
+fn a_law_returned_late_does_not_skip_the_dwell_it_begins_with() {
+    use craneswing_control::plus::PlusEvent;
+    let sc = Scenario::builtin("random-73").unwrap();
+    let in_place = simulate(&sc, Controller::DrcPlus).unwrap();
+    let drc = simulate(&sc, Controller::Drc).unwrap();
+    let r = run(&sc, Controller::DrcPlus, &mut Faults { replan_delay: Some(0.025), ..Default::default() });
+    let events = &r.run.plus_events;
+    assert!(events.iter().any(|e| matches!(e, PlusEvent::Identified { .. })), "{events:?}");
+    assert!(!events.iter().any(|e| matches!(e, PlusEvent::FellBack { .. })), "{events:?}");
+    let [late, here, drc] = [&r.run, &in_place, &drc].map(|run| deg(run.metrics.residual_peak_rad.unwrap()));
+    assert!(drc > 5.0, "plain DRC leaves {drc:.3}°");
+    assert!(late <= here + 0.15, "late {late:.3}° against {here:.3}° in place");
+    assert!(r.run.metrics.max_swing_rad <= in_place.metrics.max_swing_rad * 1.05);
+}
