@@ -90,13 +90,15 @@ impl DelayedBar {
     }
 }
 
-/// [`craneswing_control::simulate`] with a bar over simulated seconds (`quiet`: never shown).
+/// [`craneswing_control::simulate`] with a bar over simulated seconds (`quiet`: never shown),
+/// drc-plus's replans returned `replan_delay` s late (`None`: in place).
 /// Before the motion drc-plus plans its law (up to seconds on a long path): the bar says so.
-pub fn simulate_with_bar(sc: &Scenario, controller: Controller, quiet: bool) -> Result<Run> {
+pub fn simulate_with_bar(sc: &Scenario, controller: Controller, replan_delay: Option<f64>, quiet: bool) -> Result<Run> {
     let what = format!("simulating {} with {}", sc.name, controller.name());
     let before = if controller == Controller::DrcPlus { format!("{what}: planning the law") } else { what.clone() };
     let mut bar = DelayedBar::preparing(&before, &what, "s", quiet);
-    let run = simulate_with_progress(sc, controller, &mut |t, t_max| bar.update(t as u64, t_max.ceil() as u64));
+    let run =
+        simulate_with_progress(sc, controller, replan_delay, &mut |t, t_max| bar.update(t as u64, t_max.ceil() as u64));
     bar.finish();
     Ok(run?)
 }

@@ -228,10 +228,14 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     let deg = 180.0 / std::f64::consts::PI;
     let n = rows.len();
     let mut md = format!(
-        "\n## Random paths ({n} seeded cases)\n\n`craneswing_control::random`: 2–5 segments of 0.05–1.5 m at 0.03–0.3 m/s, cables 0.3–3 m, the controller's length up to ±15 % off, 1–3 frames of latency, 0–2 mrad of noise. Seeds {}; run one again, with plots: `craneswing simulate --scenario random-<seed> --out DIR`.\n\n",
+        "\n## Random paths ({n} seeded cases)\n\n`craneswing_control::random`: 2–5 segments of 0.05–1.5 m at 0.03–0.3 m/s, cables 0.3–3 m, the controller's length up to ±15 % off, 1–3 frames of latency, 0–2 mrad of noise. Seeds {}; run one again, with plots: `craneswing simulate --scenario random-<seed> --out DIR`. {}\n\n",
         match (rows.first(), rows.last()) {
             (Some(a), Some(b)) => format!("{}–{}", a.case.seed, b.case.seed),
             _ => "none".to_string(),
+        },
+        match rows.first().and_then(|r| r.replan_delay) {
+            Some(d) => format!("drc-plus's replans were put in force {:.0} ms after they were asked for, as a live loop's planner thread returns them (`--replan-delay {d}`).", d * 1e3),
+            None => "drc-plus's replans were solved in place (a live loop solves them on a thread of its own: `--replan-delay` runs them late).".to_string(),
         }
     );
     let verdicts: Vec<_> = rows.iter().map(|r| r.verdict()).collect();
@@ -302,7 +306,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
 pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     use craneswing_control::Controller;
     let io = |p: &Path, source| BridgeError::Io { path: p.to_path_buf(), source };
-    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back\n");
+    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s\n");
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.6e}"));
     for r in rows {
         let sc = &r.case.scenario;
@@ -312,7 +316,7 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
         };
         for (c, m) in [(Controller::Off, &r.off), (Controller::Drc, &r.drc), (Controller::DrcPlus, &r.plus)] {
             csv.push_str(&format!(
-                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{}\n",
+                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{}\n",
                 r.case.seed,
                 sc.plan_end(),
                 r.case.axis_speed,
@@ -325,7 +329,12 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
                 opt(m.residual_peak_rad),
                 opt(m.completion_s),
                 m.path_dev_m,
-                c == Controller::DrcPlus && r.fell_back()
+                c == Controller::DrcPlus && r.fell_back(),
+                if c == Controller::DrcPlus {
+                    r.replan_delay.map_or(String::new(), |d| d.to_string())
+                } else {
+                    String::new()
+                }
             ));
         }
     }

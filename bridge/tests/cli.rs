@@ -257,3 +257,29 @@ fn sweep_writes_the_study() {
         assert!((run - sweep).abs() <= 1e-6 * sweep.abs(), "{key}: {run} alone, {sweep} in the sweep");
     }
 }
+
+/// `--replan-delay` puts drc-plus's replans in force late, as the live loop's planner thread
+/// does: on `random-73` the law its identification leads to begins with a dwell, and with the
+/// replan 25 ms late the run must differ from the one in place and still keep the law (plain
+/// DRC leaves 8.4° there). A delay the loop cannot mean is refused.
+#[test]
+fn replan_delay_runs_drc_plus_replans_late_and_refuses_a_delay_it_cannot_mean() {
+    let run = |extra: &[&str]| {
+        let out = craneswing()
+            .args(["simulate", "--scenario", "random-73", "--controller", "drc-plus", "--json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["residual_peak_rad"].as_f64().unwrap().to_degrees()
+    };
+    let (here, late) = (run(&[]), run(&["--replan-delay", "0.025"]));
+    assert!(here != late, "the delay changed nothing: {here}°");
+    assert!(late < 1.0, "late {late:.3}° (in place {here:.3}°)");
+    for bad in ["0", "-0.01", "1.5", "NaN"] {
+        let out = craneswing().args(["simulate", "--scenario", "test1", "--replan-delay", bad]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("--replan-delay"), "{bad}: {err}");
+    }
+}

@@ -310,19 +310,26 @@ pub fn simulate(sc: &Scenario, controller: Controller) -> Result<Run> {
     Ok(simulate_with(sc, controller, RuntimeSettings::for_scenario(sc), &mut NoDisturbance)?.run)
 }
 
-/// [`simulate`], calling `progress(t, t_max)` (simulated s) every 1000 steps.
+/// [`simulate`], with drc-plus's replans solved elsewhere and put in force `replan_delay` s
+/// after they were asked for, as a live loop's planner thread returns them (`None`: solved
+/// in place, as [`simulate`] does), calling `progress(t, t_max)` (simulated s) every 1000
+/// steps.
 pub fn simulate_with_progress(
     sc: &Scenario,
     controller: Controller,
+    replan_delay: Option<f64>,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<Run> {
-    struct Progress<'a>(&'a mut dyn FnMut(f64, f64));
+    struct Progress<'a>(Option<f64>, &'a mut dyn FnMut(f64, f64));
     impl Disturbance for Progress<'_> {
+        fn replan_delay(&self) -> Option<f64> {
+            self.0
+        }
         fn progress(&mut self, t: f64, t_max: f64) {
-            (self.0)(t, t_max)
+            (self.1)(t, t_max)
         }
     }
-    Ok(simulate_with(sc, controller, RuntimeSettings::for_scenario(sc), &mut Progress(progress))?.run)
+    Ok(simulate_with(sc, controller, RuntimeSettings::for_scenario(sc), &mut Progress(replan_delay, progress))?.run)
 }
 
 /// [`simulate`] with the runtime's settings and a [`Disturbance`].

@@ -115,6 +115,9 @@ pub struct RandomRow {
     pub plus: Metrics,
     /// What drc-plus decided on its own.
     pub events: Vec<crate::plus::PlusEvent>,
+    /// drc-plus's replans were put in force this long after they were asked for (s);
+    /// `None`: solved in place.
+    pub replan_delay: Option<f64>,
 }
 
 /// Which of the study's properties a case keeps (true: kept).
@@ -174,24 +177,29 @@ impl RandomRow {
     }
 }
 
-/// Run `off`, `drc` and `drc-plus` on the random case of each seed; `progress(done, total)`
-/// after each case.
-pub fn random_study(seeds: std::ops::Range<u64>, progress: &mut dyn FnMut(usize, usize)) -> Result<Vec<RandomRow>> {
+/// Run `off`, `drc` and `drc-plus` on the random case of each seed, drc-plus's replans
+/// returned `replan_delay` s late (`None`: in place); `progress(done, total)` after each case.
+pub fn random_study(
+    seeds: std::ops::Range<u64>,
+    replan_delay: Option<f64>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<RandomRow>> {
     let total = seeds.clone().count();
     let mut rows = Vec::with_capacity(total);
     for seed in seeds {
-        rows.push(random_row(seed)?);
+        rows.push(random_row(seed, replan_delay)?);
         progress(rows.len(), total);
     }
     Ok(rows)
 }
 
-/// `off`, `drc` and `drc-plus` on the random case of `seed`.
-pub fn random_row(seed: u64) -> Result<RandomRow> {
+/// `off`, `drc` and `drc-plus` on the random case of `seed`, drc-plus's replans returned
+/// `replan_delay` s late (`None`: solved in place).
+pub fn random_row(seed: u64, replan_delay: Option<f64>) -> Result<RandomRow> {
     let case = crate::random::random_case(seed);
     let sc = &case.scenario;
     let off = simulate(sc, Controller::Off)?.metrics;
     let drc = simulate(sc, Controller::Drc)?.metrics;
-    let run = simulate(sc, Controller::DrcPlus)?;
-    Ok(RandomRow { off, drc, plus: run.metrics, events: run.plus_events, case })
+    let run = crate::sim::simulate_with_progress(sc, Controller::DrcPlus, replan_delay, &mut |_, _| {})?;
+    Ok(RandomRow { off, drc, plus: run.metrics, events: run.plus_events, case, replan_delay })
 }

@@ -103,7 +103,7 @@ fn rows(seeds: std::ops::Range<u64>) -> Vec<RandomRow> {
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let mine: Vec<u64> = seeds.iter().copied().skip(w).step_by(workers).collect();
-                scope.spawn(move || mine.into_iter().map(|s| random_row(s).unwrap()).collect::<Vec<_>>())
+                scope.spawn(move || mine.into_iter().map(|s| random_row(s, None).unwrap()).collect::<Vec<_>>())
             })
             .collect();
         handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
@@ -244,7 +244,7 @@ fn the_guard_leaves_an_obstacle_to_drc_on_the_deviation() {
 fn a_well_excited_estimate_two_percent_off_is_adopted() {
     let case = craneswing_control::random::random_case(75);
     let truth = case.scenario.plant.cable_length;
-    let r = random_row(75).unwrap();
+    let r = random_row(75, None).unwrap();
     let adopted = identified(&r.events);
     assert!(adopted.iter().any(|(h, _)| (h / truth - 1.0).abs() < 0.02), "{adopted:?} (true {truth} m)");
     assert!(r.verdict().all(), "{}", describe(&r));

@@ -39,9 +39,23 @@ pub struct SimulateArgs {
     /// nobody has looked at is a held-out set.
     #[arg(long, default_value_t = 0)]
     random_from: u64,
+    /// Put drc-plus's replans in force this many seconds after they are asked for, as a live
+    /// loop's planner thread returns them (`live` and `demo` solve them on a thread of their
+    /// own: 3–70 ms). Applies to drc-plus runs and the random-path study; without it they are
+    /// solved in place.
+    #[arg(long, value_name = "SECONDS")]
+    replan_delay: Option<f64>,
 }
 
+/// A replan not back within 1 s is given up (`DrcPlusLoop`), so a delay must be below it.
+const MAX_REPLAN_DELAY_S: f64 = 1.0;
+
 pub fn run(a: SimulateArgs) -> Result<()> {
+    if let Some(d) = a.replan_delay.filter(|d| !(*d > 0.0 && *d < MAX_REPLAN_DELAY_S)) {
+        anyhow::bail!(
+            "--replan-delay {d}: give a delay above 0 and below {MAX_REPLAN_DELAY_S} s (a replan not back within 1 s is given up); leave it out to solve replans in place"
+        );
+    }
     if a.sweep {
         let Some(end) = a.random_from.checked_add(a.random_cases) else {
             anyhow::bail!(
@@ -58,7 +72,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         })?;
         pb.finish_and_clear();
         let pb = progress_bar(0, "random paths");
-        let random = craneswing_control::sweep::random_study(a.random_from..end, &mut |d, t| {
+        let random = craneswing_control::sweep::random_study(a.random_from..end, a.replan_delay, &mut |d, t| {
             pb.set_length(t as u64);
             pb.set_position(d as u64);
         })?;
@@ -71,7 +85,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     let controllers = parse_controllers(&a.controller)?;
     let mut runs = Vec::new();
     for c in controllers {
-        let run = craneswing_bridge::progress::simulate_with_bar(&sc, c, a.json)
+        let run = craneswing_bridge::progress::simulate_with_bar(&sc, c, a.replan_delay, a.json)
             .with_context(|| format!("simulating {} with {}", sc.name, c.name()))?;
         runs.push(run);
     }
