@@ -95,15 +95,16 @@ fn hard_properties(r: &RandomRow) -> Result<(), String> {
     }
 }
 
-/// The family's cases for `seeds`, simulated on all cores.
-fn rows(seeds: std::ops::Range<u64>) -> Vec<RandomRow> {
+/// The family's cases for `seeds`, simulated on all cores, drc-plus's replans put in force
+/// `replan_delay` s after they are asked for (`None`: solved in place).
+fn rows(seeds: std::ops::Range<u64>, replan_delay: Option<f64>) -> Vec<RandomRow> {
     let seeds: Vec<u64> = seeds.collect();
     let workers = std::thread::available_parallelism().map_or(2, |n| n.get()).min(seeds.len().max(1));
     let mut out: Vec<RandomRow> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let mine: Vec<u64> = seeds.iter().copied().skip(w).step_by(workers).collect();
-                scope.spawn(move || mine.into_iter().map(|s| random_row(s, None).unwrap()).collect::<Vec<_>>())
+                scope.spawn(move || mine.into_iter().map(|s| random_row(s, replan_delay).unwrap()).collect::<Vec<_>>())
             })
             .collect();
         handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
@@ -121,13 +122,29 @@ const CASES: u64 = 12;
 /// whose swing no law within 2.5× can cancel, handed to plain DRC: its own 2.17× and 3.3°).
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
-    let all = rows(0..CASES);
+    let all = rows(0..CASES, None);
     let bad: Vec<String> = all.iter().filter_map(|r| hard_properties(r).err()).collect();
     assert!(bad.is_empty(), "{} of {} cases fail:\n{}", bad.len(), all.len(), bad.join("\n"));
     let count = |f: &dyn Fn(&RandomRow) -> bool| all.iter().filter(|r| f(r)).count();
     let completion_ok = count(&|r| r.verdict().completion);
     let goal_ok = count(&|r| r.verdict().residual_goal);
     assert!(completion_ok >= 11 && goal_ok >= 11, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
+}
+
+/// The same cases with every replan put in force 25 ms after it was asked for, as the live
+/// loop's planner thread returns them (`simulate --replan-delay 0.025`): the hard properties
+/// still hold on every case. Measured on seeds 0–11: completion ≤ 2× and residual ≤ 0.3° in
+/// 10; besides seed 4 (as in place), seed 2 (a 0.69 m cable swinging 6°, the length 13 %
+/// short) ends at 2.21× with 0.303° (in place 0.287°, 1.9×). Before a law returned late
+/// started where it reaches the current `l`, seed 2 left 1.21°.
+#[test]
+fn drc_plus_is_never_worse_than_off_or_drc_with_its_replans_solved_late() {
+    let all = rows(0..CASES, Some(0.025));
+    let bad: Vec<String> = all.iter().filter_map(|r| hard_properties(r).err()).collect();
+    assert!(bad.is_empty(), "{} of {} cases fail:\n{}", bad.len(), all.len(), bad.join("\n"));
+    let count = |f: &dyn Fn(&RandomRow) -> bool| all.iter().filter(|r| f(r)).count();
+    let (completion_ok, goal_ok) = (count(&|r| r.verdict().completion), count(&|r| r.verdict().residual_goal));
+    assert!(completion_ok >= 10 && goal_ok >= 10, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
 }
 
 /// The guard at plan time: a law that cannot end within the cap is never started, and the
