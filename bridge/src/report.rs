@@ -234,7 +234,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
             _ => "none".to_string(),
         },
         match rows.first().and_then(|r| r.replan_delay) {
-            Some(d) => format!("drc-plus's replans were put in force {:.0} ms after they were asked for, as a live loop's planner thread returns them (`--replan-delay {d}`).", d * 1e3),
+            Some(d) => format!("drc-plus's replans were put in force {d} s after they were asked for, as a live loop's planner thread returns them (`--replan-delay {d}`)."),
             None => "drc-plus's replans were solved in place (a live loop solves them on a thread of its own: `--replan-delay` runs them late).".to_string(),
         }
     );

@@ -277,7 +277,7 @@ fn replan_delay_runs_drc_plus_replans_late_and_refuses_a_delay_it_cannot_mean() 
     let (here, late) = (run(&[]), run(&["--replan-delay", "0.025"]));
     assert!(here != late, "the delay changed nothing: {here}°");
     assert!(late < 1.0, "late {late:.3}° (in place {here:.3}°)");
-    for bad in ["0", "-0.01", "1.5", "NaN"] {
+    for bad in ["0", "-0.01", "1.5", "NaN", "inf"] {
         let out = craneswing().args(["simulate", "--scenario", "test1", "--replan-delay", bad]).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains("--replan-delay"), "{bad}: {err}");

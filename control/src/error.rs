@@ -38,6 +38,10 @@ pub enum ControlError {
         /// Simulation time of the first non-finite state (s).
         t: f64,
     },
+    /// A simulated drc-plus replan delay that is not above 0 and below the time after which
+    /// a replan is given up: every replan would be dropped, silently.
+    #[error("replan delay {0} s: give one above 0 and below {max} s (a replan not back by then is given up)", max = crate::plus::REPLAN_TIMEOUT_S)]
+    InvalidReplanDelay(f64),
 }
 
 /// Shorthand for results in this crate.

@@ -125,6 +125,9 @@ pub const QUANTISATION_BIAS: f64 = 0.01;
 /// the plan (`control/tests/runtime.rs`); 12 % (the prior band) made test1 with the length
 /// 10 % short end at 1.60×.
 pub const IDENTIFIED_BAND: f64 = 0.02;
+/// A replan handed out and not back this long after it was asked for (s) is given up (a
+/// stalled solver), and the law in force runs on. A simulated replan delay must be below it.
+pub const REPLAN_TIMEOUT_S: f64 = 1.0;
 
 impl Guard {
     /// The defaults for a sensor of noise σ `sensor_std` (rad) and a plan of `plan_s` s.
@@ -352,7 +355,8 @@ pub struct DrcPlus {
     /// When the law was last (re)planned, and since when `l` has not moved (s).
     planned_at: f64,
     still_since: f64,
-    /// Time (s) the planned law was held for and has not made up yet.
+    /// Time (s) the planned law is behind its own timing and has not made up yet: ticks it
+    /// was held for, and the part of a late install the law would have run by then.
     owed: f64,
     /// A law installed late waits here (path parameter, s) until its `l` passes it.
     l_floor: Option<f64>,
@@ -635,15 +639,19 @@ impl DrcPlus {
                 return;
             }
         }
-        // The new law is timed from the state it was planned from: nothing is owed to the
-        // old one.
+        // The new law is timed from the state it was planned from: what was owed to the old
+        // one is dropped, and only the new law's own lateness is owed. A law with no dwell
+        // left never makes it up and runs that much behind its prediction (at most the
+        // replan's delay: 3–70 ms live).
         self.owed = owed;
         self.l_floor = l_floor;
         self.from_estimate = true;
         self.deviation_replan = false;
         self.law = Some(law);
         self.nu = nu;
-        self.planned_at = t - nu;
+        // Owed time counts as held back, as after held ticks ([`Self::hold`]): `behind` is
+        // `owed` now and comes down as it is made up.
+        self.planned_at = t - nu - owed;
     }
 
     /// The rate of `l` (shaped law) or of the planned law's clock, for a nominal rate
@@ -825,6 +833,9 @@ pub struct DrcPlusLoop {
 #[derive(Debug, Clone, Copy)]
 struct Adoption {
     replan: Option<Replan>,
+    /// The peak target still to compute for the model before this adoption (a law for it
+    /// that never came back).
+    retarget: Option<Retarget>,
     gains: Matrix2<f64>,
     uncertainty: f64,
     cable_length: f64,
@@ -956,6 +967,7 @@ impl DrcPlusLoop {
             let target = self.controller.cfg.replan.and_then(|r| r.settings.peak_target);
             if let Some(target) = target.filter(|p| law.peak_swing() > p.swing) {
                 self.controller.cfg.replan = before.replan;
+                self.retarget = before.retarget;
                 self.controller.set_uncertainty(before.uncertainty);
                 self.follow_cable_length(before.cable_length, before.gains);
                 self.events.push(PlusEvent::Refused {
@@ -1031,6 +1043,7 @@ impl DrcPlusLoop {
         let drc = self.controller.cfg.drc;
         self.adoption = Some(Adoption {
             replan: self.controller.cfg.replan,
+            retarget: self.retarget,
             gains: drc.gains,
             uncertainty: self.controller.uncertainty,
             cable_length: settings.cable_length,
@@ -1072,8 +1085,8 @@ impl DrcPlusLoop {
 
     /// One control step ending at `t`, acting on the estimated current swing.
     pub fn step(&mut self, t: f64, dt: f64, path: &PlannedPath) -> DrcOutput {
-        // A replan handed out and never returned (a stalled solver) is given up after 1 s.
-        if self.pending.is_some_and(|(_, at)| t - at > 1.0) {
+        // A replan handed out and never returned (a stalled solver) is given up.
+        if self.pending.is_some_and(|(_, at)| t - at > REPLAN_TIMEOUT_S) {
             self.pending = None;
         }
         let busy = self.pending.is_some();

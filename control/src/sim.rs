@@ -340,6 +340,9 @@ pub fn simulate_with(
     disturbance: &mut dyn Disturbance,
 ) -> Result<DisturbedRun> {
     let replan_delay = disturbance.replan_delay();
+    if let Some(d) = replan_delay.filter(|d| !(*d > 0.0 && *d < crate::plus::REPLAN_TIMEOUT_S)) {
+        return Err(crate::ControlError::InvalidReplanDelay(d));
+    }
     settings.defer_replans = replan_delay.is_some();
     let mut rt = Runtime::new(sc, controller, settings)?;
     let dt = sc.dt;

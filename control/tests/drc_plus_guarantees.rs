@@ -135,7 +135,7 @@ fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
 /// loop's planner thread returns them (`simulate --replan-delay 0.025`): the hard properties
 /// still hold on every case. Measured on seeds 0–11: completion ≤ 2× and residual ≤ 0.3° in
 /// 10; besides seed 4 (as in place), seed 2 (a 0.69 m cable swinging 6°, the length 13 %
-/// short) ends at 2.21× with 0.303° (in place 0.287°, 1.9×). Before a law returned late
+/// short) ends at 2.19× with 0.305° (in place 0.287°, 1.9×). Before a law returned late
 /// started where it reaches the current `l`, seed 2 left 1.21°.
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_with_its_replans_solved_late() {

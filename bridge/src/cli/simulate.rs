@@ -41,19 +41,19 @@ pub struct SimulateArgs {
     random_from: u64,
     /// Put drc-plus's replans in force this many seconds after they are asked for, as a live
     /// loop's planner thread returns them (`live` and `demo` solve them on a thread of their
-    /// own: 3–70 ms). Applies to drc-plus runs and the random-path study; without it they are
-    /// solved in place.
+    /// own: 3–70 ms). Applies to drc-plus runs; with --sweep, to the random-path study only
+    /// (the test1/test2 rows are solved in place). Without it replans are solved in place.
     #[arg(long, value_name = "SECONDS")]
     replan_delay: Option<f64>,
 }
 
-/// A replan not back within 1 s is given up (`DrcPlusLoop`), so a delay must be below it.
-const MAX_REPLAN_DELAY_S: f64 = 1.0;
+/// A replan not back by then is given up (`DrcPlusLoop`), so a delay must be below it.
+const MAX_REPLAN_DELAY_S: f64 = craneswing_control::plus::REPLAN_TIMEOUT_S;
 
 pub fn run(a: SimulateArgs) -> Result<()> {
     if let Some(d) = a.replan_delay.filter(|d| !(*d > 0.0 && *d < MAX_REPLAN_DELAY_S)) {
         anyhow::bail!(
-            "--replan-delay {d}: give a delay above 0 and below {MAX_REPLAN_DELAY_S} s (a replan not back within 1 s is given up); leave it out to solve replans in place"
+            "--replan-delay {d}: give a delay above 0 and below {MAX_REPLAN_DELAY_S} s (a replan not back by then is given up); leave it out to solve replans in place"
         );
     }
     if a.sweep {
