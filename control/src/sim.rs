@@ -332,6 +332,16 @@ pub fn simulate_with_progress(
     Ok(simulate_with(sc, controller, RuntimeSettings::for_scenario(sc), &mut Progress(replan_delay, progress))?.run)
 }
 
+/// A simulated replan delay (s) must be above 0 and below [`crate::plus::REPLAN_TIMEOUT_S`]:
+/// past it every replan would be given up, silently.
+pub fn check_replan_delay(d: f64) -> Result<()> {
+    if d > 0.0 && d < crate::plus::REPLAN_TIMEOUT_S {
+        Ok(())
+    } else {
+        Err(crate::ControlError::InvalidReplanDelay(d))
+    }
+}
+
 /// [`simulate`] with the runtime's settings and a [`Disturbance`].
 pub fn simulate_with(
     sc: &Scenario,
@@ -340,8 +350,8 @@ pub fn simulate_with(
     disturbance: &mut dyn Disturbance,
 ) -> Result<DisturbedRun> {
     let replan_delay = disturbance.replan_delay();
-    if let Some(d) = replan_delay.filter(|d| !(*d > 0.0 && *d < crate::plus::REPLAN_TIMEOUT_S)) {
-        return Err(crate::ControlError::InvalidReplanDelay(d));
+    if let Some(d) = replan_delay {
+        check_replan_delay(d)?;
     }
     settings.defer_replans = replan_delay.is_some();
     let mut rt = Runtime::new(sc, controller, settings)?;

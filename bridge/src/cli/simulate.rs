@@ -47,14 +47,11 @@ pub struct SimulateArgs {
     replan_delay: Option<f64>,
 }
 
-/// A replan not back by then is given up (`DrcPlusLoop`), so a delay must be below it.
-const MAX_REPLAN_DELAY_S: f64 = craneswing_control::plus::REPLAN_TIMEOUT_S;
-
 pub fn run(a: SimulateArgs) -> Result<()> {
-    if let Some(d) = a.replan_delay.filter(|d| !(*d > 0.0 && *d < MAX_REPLAN_DELAY_S)) {
-        anyhow::bail!(
-            "--replan-delay {d}: give a delay above 0 and below {MAX_REPLAN_DELAY_S} s (a replan not back by then is given up); leave it out to solve replans in place"
-        );
+    // Checked before the sweep's first rows, not after them.
+    if let Some(d) = a.replan_delay {
+        craneswing_control::sim::check_replan_delay(d)
+            .context("--replan-delay (leave it out to solve replans in place)")?;
     }
     if a.sweep {
         let Some(end) = a.random_from.checked_add(a.random_cases) else {
