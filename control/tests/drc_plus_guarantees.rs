@@ -122,13 +122,18 @@ const CASES: u64 = 12;
 /// whose swing no law within 2.5× can cancel, handed to plain DRC: its own 2.17× and 3.3°).
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
-    let all = rows(0..CASES, None);
+    assert_family(None, 11);
+}
+
+/// Seeds 0 … [`CASES`] − 1, replans `replan_delay` s late: the hard properties on every
+/// case, and completion ≤ 2× and residual ≤ 0.3° each in at least `counted` of them.
+fn assert_family(replan_delay: Option<f64>, counted: usize) {
+    let all = rows(0..CASES, replan_delay);
     let bad: Vec<String> = all.iter().filter_map(|r| hard_properties(r).err()).collect();
     assert!(bad.is_empty(), "{} of {} cases fail:\n{}", bad.len(), all.len(), bad.join("\n"));
     let count = |f: &dyn Fn(&RandomRow) -> bool| all.iter().filter(|r| f(r)).count();
-    let completion_ok = count(&|r| r.verdict().completion);
-    let goal_ok = count(&|r| r.verdict().residual_goal);
-    assert!(completion_ok >= 11 && goal_ok >= 11, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
+    let (completion_ok, goal_ok) = (count(&|r| r.verdict().completion), count(&|r| r.verdict().residual_goal));
+    assert!(completion_ok >= counted && goal_ok >= counted, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
 }
 
 /// The same cases with every replan put in force 25 ms after it was asked for, as the live
@@ -139,12 +144,7 @@ fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
 /// started where it reaches the current `l`, seed 2 left 1.21°.
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_with_its_replans_solved_late() {
-    let all = rows(0..CASES, Some(0.025));
-    let bad: Vec<String> = all.iter().filter_map(|r| hard_properties(r).err()).collect();
-    assert!(bad.is_empty(), "{} of {} cases fail:\n{}", bad.len(), all.len(), bad.join("\n"));
-    let count = |f: &dyn Fn(&RandomRow) -> bool| all.iter().filter(|r| f(r)).count();
-    let (completion_ok, goal_ok) = (count(&|r| r.verdict().completion), count(&|r| r.verdict().residual_goal));
-    assert!(completion_ok >= 10 && goal_ok >= 10, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
+    assert_family(Some(0.025), 10);
 }
 
 /// The guard at plan time: a law that cannot end within the cap is never started, and the
