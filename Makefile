@@ -27,8 +27,10 @@ demo: setup
 	@echo "plots, CSV time series, a synthetic recording, its overlays and the closed-loop demo in $(OUT)/"
 
 # fmt and clippy first (cheap, and they fail fast); clippy and the benches build in the test
-# profile and with the workspace's features, so the tests and benches share one set of
-# OpenCV bindings (clippy's check build needs its own).
+# profile and with the workspace's features, and build scripts have their debuginfo stated
+# (Cargo.toml, [profile.dev.build-override]), so clippy, the tests and the benches share one
+# run of OpenCV's build script (bindgen and the C++ wrapper). Check that they still do with
+# `cargo clean; make test`: the test build must not print `Compiling opencv-binding-generator`.
 test: setup
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets --profile test -- -D warnings
