@@ -53,6 +53,12 @@ pub fn plus_event_line(controller: craneswing_control::Controller, e: &PlusEvent
             peak.to_degrees(),
             target.to_degrees()
         )),
+        PlusEvent::Partial { end, residual, off, drc } => Some(format!(
+            "{name}: no law that cancels the swing ends by the cap and swings no more than plain DRC on the way; the law that leaves least by {end:.2} s after the start runs ({:.3}° in the believed model, against {:.3}° for the plan alone and {:.3}° for plain DRC)",
+            residual.to_degrees(),
+            off.to_degrees(),
+            drc.to_degrees()
+        )),
         PlusEvent::Replanned { .. } => None,
     }
 }

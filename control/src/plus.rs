@@ -85,9 +85,11 @@ pub struct Guard {
     pub relative: f64,
     /// Latest end of a law (s after the motion start).
     pub completion_cap: f64,
-    /// Where no law ends by the cap: the believed model predicts the plan alone a smaller
-    /// residual than plain DRC ([`crate::timelaw::predict_outcome`]), so the plan runs
-    /// alone instead of DRC.
+    /// Where no law ends by the cap, and no law that cancels in part beats both the plan
+    /// alone and plain DRC over the whole band ([`crate::timelaw::TimeLaw::plan_by`],
+    /// [`crate::timelaw::TimeLaw::beats_off_and_drc`]): the believed model predicts the
+    /// plan alone a smaller residual than plain DRC ([`crate::timelaw::predict_outcome`]),
+    /// so the plan runs alone instead of DRC.
     pub off_beats_drc: bool,
     /// The largest swing plain DRC reaches in the believed model (rad)
     /// ([`crate::timelaw::predict_outcome`]): a law that predicts more is not started, and
@@ -126,6 +128,12 @@ pub const QUANTISATION_BIAS: f64 = 0.01;
 /// 10 % short end at 1.60×.
 pub const IDENTIFIED_BAND: f64 = 0.02;
 /// A replan handed out and not back this long after it was asked for (s) is given up (a
+/// Where no law that cancels ends by the cap, the one that leaves least ends by this many
+/// times the plan, or when plain DRC would end if later ([`crate::timelaw::TimeLaw::plan_by`]).
+pub const PARTIAL_END: f64 = 2.0;
+/// The hinge weights (s/deg² per swing period, 0: the mean square instead) such a law is
+/// planned with; of those that beat the plan alone and plain DRC, the least residual runs.
+pub const PARTIAL_HINGE_WEIGHTS: [f64; 4] = [0.0, 1.0, 10.0, 100.0];
 /// stalled solver), and the law in force runs on. A simulated replan delay must be below it.
 pub const REPLAN_TIMEOUT_S: f64 = 1.0;
 
@@ -879,6 +887,21 @@ pub enum PlusEvent {
         l: f64,
         /// Why.
         reason: FallbackReason,
+    },
+    /// No law that cancels the swing ends by the cap and swings no more than plain DRC on
+    /// the way: the one that leaves least by `end` runs, since the believed model gives it
+    /// no more swing than the plan alone and plain DRC over the guard's whole band
+    /// ([`crate::timelaw::TimeLaw::plan_by`]). Decided before the motion; identification
+    /// is off for the run.
+    Partial {
+        /// When the law ends (s after the motion start).
+        end: f64,
+        /// The residual it leaves in the believed model (rad).
+        residual: f64,
+        /// The plan alone's residual in the same model (rad).
+        off: f64,
+        /// Plain DRC's residual in the same model (rad).
+        drc: f64,
     },
     /// The law was replanned from the estimated state.
     Replanned {

@@ -183,6 +183,10 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
     }
     // The planned law assumes a constant cable length; with hoisting the shaped law runs.
     let planned = sc.controller.plus_time_law == crate::scenario::PlusTimeLaw::Planned && sc.hoist.is_none();
+    // A law that cancels only in part ([`crate::timelaw::TimeLaw::plan_by`]) was checked over
+    // the whole band of frequencies: no identification then (a replan for a new frequency
+    // would not end in time either, and would hand the run to plain DRC part-way).
+    let mut partial: Option<crate::plus::PlusEvent> = None;
     if planned {
         let c = &sc.controller;
         let settings = crate::timelaw::LawSettings {
@@ -215,11 +219,33 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         let mut guard = crate::plus::Guard::new(meas_std, sc.path.end());
         let start = crate::timelaw::PlanStart::at_rest(&sc.path);
         let law = crate::timelaw::TimeLaw::plan(&sc.path, &settings, sc.dt, tail);
-        let law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
+        let mut law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
         guard.drc_peak = with_drc.max_swing;
-        if law.duration() > guard.completion_cap {
-            // No law ends in time: the plan alone or plain DRC, whichever the model prefers.
-            guard.off_beats_drc = off.residual < with_drc.residual;
+        if law.duration() > guard.completion_cap || law.peak_swing() > guard.drc_peak {
+            // No law that cancels ends in time, or the one that does swings more than plain
+            // DRC on the way. The law that leaves least by 2× the plan (or DRC's end) runs
+            // where the believed model, over the guard's whole band of frequencies, gives it
+            // no more swing on the way and no more residual than both the plan alone and
+            // plain DRC. Otherwise the guard hands the run over at the start: past the cap,
+            // to whichever of those two the model prefers; above DRC's swing, to DRC.
+            let end = (crate::plus::PARTIAL_END * sc.path.end()).max(with_drc.completion).min(guard.completion_cap);
+            let (drc, window) = (cfg.drc, sc.residual_window);
+            let beats = |l: &crate::timelaw::TimeLaw| {
+                l.beats_off_and_drc(&sc.path, &settings, &drc, sc.dt, window, guard.prior_uncertainty)
+            };
+            let least = crate::plus::PARTIAL_HINGE_WEIGHTS
+                .iter()
+                .filter_map(|&w| crate::timelaw::TimeLaw::plan_by(&sc.path, &settings, sc.dt, tail, end, w, &beats))
+                .filter(beats)
+                .min_by(|a, b| a.predicted_residual().total_cmp(&b.predicted_residual()));
+            match least {
+                Some(p) => {
+                    let (residual, off, drc) = (p.predicted_residual(), off.residual, with_drc.residual);
+                    partial = Some(crate::plus::PlusEvent::Partial { end: p.duration(), residual, off, drc });
+                    law = p.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
+                }
+                None => guard.off_beats_drc = off.residual < with_drc.residual,
+            }
         }
         cfg.law = Some(law);
         cfg.guard = Some(guard);
@@ -246,7 +272,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
     // estimate known to 2 % that fits to the sensor's noise and differs by more than 1 % and
     // 3σ (with the quantisation's bias floor, `plus::QUANTISATION_BIAS`), and keeps explicit
     // or LQR gains.
-    let identify = (planned && sc.controller.plus_identify).then(|| {
+    let identify = (planned && sc.controller.plus_identify && partial.is_none()).then(|| {
         let id = crate::plus::Identify {
             band: (wn * 0.75, wn * 1.3),
             period: 0.2,
@@ -261,7 +287,9 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         let window = id.window;
         (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, window).with_sensor_std(meas_std))
     });
-    Ok(crate::plus::DrcPlusLoop::new(crate::plus::DrcPlus::new(cfg, sc.start_time), est, identify))
+    let mut plus = crate::plus::DrcPlusLoop::new(crate::plus::DrcPlus::new(cfg, sc.start_time), est, identify);
+    plus.events.extend(partial);
+    Ok(plus)
 }
 
 /// What reaches the runtime in a simulated run, for testing the runtime's rules in

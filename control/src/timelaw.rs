@@ -69,6 +69,13 @@ const MAX_APPROACH_TIME_CONSTANTS: f64 = 8.0;
 const APPROACH_LAG_SWING: f64 = 0.1 * std::f64::consts::PI / 180.0;
 /// Path-parameter spacing (s) of the points where the law may dwell.
 const DWELL_DL: f64 = 0.025;
+/// Range of the factor on `SOFTNESS_PER_RAD2` over which [`TimeLaw::plan_by`] looks for the
+/// law that leaves least while it ends in time, and its bisection steps.
+const PARTIAL_SOFTNESS_RANGE: (f64, f64) = (1e-8, 1.0);
+const PARTIAL_BISECTIONS: usize = 12;
+/// Where, in units of the band, [`TimeLaw::beats_off_and_drc`] compares a law with the
+/// plan alone and plain DRC.
+const BAND_CHECK_POINTS: [f64; 5] = [-1.0, -0.5, 0.0, 0.5, 1.0];
 /// Residual (rad) a law may leave in the believed model without its plan being questioned:
 /// 0.05°, a fifth of the sensor's 4 mrad quantisation step.
 pub(crate) const RESIDUAL_TOLERANCE: f64 = 0.05 * std::f64::consts::PI / 180.0;
@@ -351,6 +358,85 @@ impl TimeLaw {
         best
     }
 
+    /// Where no law that cancels the swing ends in time: of the laws from rest that end
+    /// by `end` (s after the motion start), the one that leaves the least swing. The
+    /// weight on the swing left (`SOFTNESS_PER_RAD2`) is lowered, by bisection in log scale
+    /// over `PARTIAL_SOFTNESS_RANGE`, until the dwells it buys fit; each dwell then buys as
+    /// much cancellation as it can (a short move cannot cancel within half a period, but a
+    /// pause part-way through still takes off part of what it leaves). `None` if even the
+    /// least weight does not end by `end`. A law at the full weight that ends in time and
+    /// that `accept` takes is returned without the search. The swing on the way weighs nothing (a mean
+    /// square would buy dwells of its own), except, with a peak target and
+    /// `hinge_weight > 0`, the swing above it, at `hinge_weight` (s/deg² per swing period).
+    pub fn plan_by(
+        path: &PlannedPath,
+        settings: &LawSettings,
+        dt: f64,
+        tail: f64,
+        end: f64,
+        hinge_weight: f64,
+        accept: &dyn Fn(&TimeLaw) -> bool,
+    ) -> Option<Self> {
+        let hinged = settings.peak_target.is_some() && hinge_weight > 0.0;
+        let peak_target = settings.peak_target.filter(|_| hinged);
+        let settings = LawSettings { deadline: None, peak_target, ..*settings };
+        let weights = (0.0, if hinged { hinge_weight } else { 0.0 });
+        let start = PlanStart::at_rest(path);
+        let plan = |scale: f64, warm: Option<&[(f64, f64)]>| {
+            let warm = warm.map(|d| (d, false));
+            Self::plan_weighted(path, &settings, dt, tail, &start, warm, (weights.0, weights.1, scale))
+        };
+        let (lo, hi) = PARTIAL_SOFTNESS_RANGE;
+        // The full weight first: where its law ends in time (it cancelled, but swung above
+        // a target) and `accept` takes it, there is nothing to search.
+        let full = plan(hi, None);
+        if full.duration() <= end + 1e-9 && accept(&full) {
+            return Some(full);
+        }
+        let least = plan(lo, Some(full.dwells()));
+        if least.duration() > end + 1e-9 {
+            return None;
+        }
+        let (mut lo, mut hi, mut best) = (lo.ln(), hi.ln(), least);
+        for _ in 0..PARTIAL_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            let law = plan(mid.exp(), Some(best.dwells()));
+            if law.duration() <= end + 1e-9 {
+                (lo, best) = (mid, law);
+            } else {
+                hi = mid;
+            }
+        }
+        Some(best)
+    }
+
+    /// Whether this law, planned from rest, swings no more on the way and leaves no more
+    /// residual than both the plan alone and plain DRC (`drc`) in the believed model of
+    /// `s`, at each swing frequency `ω (1 + k band)` for k in `BAND_CHECK_POINTS`: so that
+    /// a cable off by as much as the band allows does not make it the worse choice. The
+    /// plan alone and DRC run as in [`predict_outcome`] (step `dt`, residual over `window`).
+    pub fn beats_off_and_drc(
+        &self,
+        path: &PlannedPath,
+        s: &LawSettings,
+        drc: &crate::drc::DrcConfig,
+        dt: f64,
+        window: f64,
+        band: f64,
+    ) -> bool {
+        let start = PlanStart::at_rest(path);
+        let k_end = self.l.len() - 1;
+        BAND_CHECK_POINTS.iter().all(|k| {
+            let sf = s.faster(1.0 + k * band);
+            let theta = self.predict(path, &sf, &start, self.theta.len());
+            let norm = |t: &[Vector2<f64>]| t.iter().map(|t| t.norm()).fold(0.0, f64::max);
+            let (peak, residual) = (norm(&theta), norm(theta.get(k_end..).unwrap_or(&[])));
+            let off = predict_outcome(path, &sf, None, dt, window);
+            let with_drc = predict_outcome(path, &sf, Some(drc), dt, window);
+            residual <= off.residual.min(with_drc.residual) && peak <= off.max_swing.min(with_drc.max_swing)
+        })
+    }
+
     /// Where a law may hand over from plain DRC's motion to a plan: the interior vertices
     /// and a quarter, half and three quarters of the path.
     fn splice_points(path: &PlannedPath) -> Vec<f64> {
@@ -445,7 +531,7 @@ impl TimeLaw {
     ) -> Self {
         // A law for a swing weight (mean square) and a hinge weight (above the peak target).
         let weighted = |w: f64, hinge_w: f64, warm: Option<&[(f64, f64)]>| {
-            Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), (w, hinge_w))
+            Self::plan_weighted(path, settings, dt, tail, start, warm.map(|d| (d, false)), (w, hinge_w, 1.0))
         };
         // With a peak target the swing weight weighs the swing above it (a hinge) instead
         // of the mean square: below the target, swing costs nothing.
@@ -559,7 +645,7 @@ impl TimeLaw {
                 tail,
                 start,
                 Some((&rest, true)),
-                (self.swing_weight, self.hinge_weight),
+                (self.swing_weight, self.hinge_weight, 1.0),
             )
         } else {
             Self::plan_from_warm(path, settings, self.dt, tail, start, Some(&rest))
@@ -573,7 +659,7 @@ impl TimeLaw {
         tail: f64,
         start: &PlanStart,
         warm: Option<(&[(f64, f64)], bool)>,
-        (swing_weight, hinge_weight): (f64, f64),
+        (swing_weight, hinge_weight, softness_scale): (f64, f64, f64),
     ) -> Self {
         let wn = settings.wn();
         let l0 = start.l.clamp(0.0, path.end());
@@ -627,7 +713,7 @@ impl TimeLaw {
         // The envelope |P| · scale / h is the swing amplitude (rad); the weight is per deg².
         let weight =
             swing_weight * (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
-        let softness = SOFTNESS_PER_RAD2 * (cells.scale / settings.cable_length).powi(2);
+        let softness = softness_scale * SOFTNESS_PER_RAD2 * (cells.scale / settings.cable_length).powi(2);
         // The envelope's hinge, in units of the scaled sums (amplitude × h / scale).
         let hinge = settings.peak_target.map_or(0.0, |t| PEAK_MARGIN * t.swing * settings.cable_length / cells.scale);
         let per_deg2 = (cells.scale / settings.cable_length).powi(2) * (180.0 / std::f64::consts::PI).powi(2);
@@ -1372,5 +1458,45 @@ mod tests {
         let max = |l: &TimeLaw| l.theta.iter().map(|t| t.norm()).fold(0.0, f64::max);
         assert!(slow.duration() <= deadline + 1e-9 && slow.duration() > free.duration());
         assert!(max(&slow) < 0.7 * max(&free), "{} vs {}", max(&slow), max(&free));
+    }
+
+    /// A move too short to cancel within its time still loses part of its swing to a pause:
+    /// 0.25 m at 0.25 m/s on a 1.6 m cable (period 2.54 s) by 1.5 s. Truth from the linear
+    /// pendulum on its own: each half of the move (0.5 s) leaves `2 v/(ωh) sin(ω·0.25)`, and
+    /// two halves whose starts lie `s` apart leave `|2 cos(ωs/2)|` times that. With 0.3 s of
+    /// pause between them (what is left of 1.5 s after the move and the slowest final
+    /// approach, 8/ω_c) that is 0.67 of what the move leaves on its own; the law may do no
+    /// worse. A law that ends later than it may is not returned, and the law that does not
+    /// pause loses to plain DRC.
+    #[test]
+    fn a_move_too_short_to_cancel_loses_part_of_its_swing_to_a_pause() {
+        let (h, v, d) = (1.6, 0.25, 0.25);
+        let path =
+            PlannedPath::Polyline(Polyline::with_axis_speed(vec![Vector2::zeros(), Vector2::new(d, 0.0)], v).unwrap());
+        let s = settings(h);
+        let w = s.wn();
+        let off = predict_outcome(&path, &s, None, 0.001, 4.0);
+        let alone = 2.0 * v / (w * h) * (w * d / v / 2.0).sin();
+        assert!((off.residual - alone).abs() < 0.03 * alone, "{} vs {alone}", off.residual);
+        let end = 1.5;
+        let sep = 0.5 * d / v + end - d / v - MAX_APPROACH_TIME_CONSTANTS / s.omega;
+        let two_halves = 2.0 * (2.0 * v / (w * h) * (w * d / v / 4.0).sin()) * (w * sep / 2.0).cos().abs();
+        let law = TimeLaw::plan_by(&path, &s, 0.001, 4.0, end, 0.0, &|_| true).expect("a law ends by 1.5 s");
+        assert!(law.duration() <= end + 1e-9, "{}", law.duration());
+        assert!(
+            law.predicted_residual() <= two_halves,
+            "{}° vs {}°",
+            law.predicted_residual().to_degrees(),
+            two_halves.to_degrees()
+        );
+        assert!(TimeLaw::plan_by(&path, &s, 0.001, 4.0, 0.9 * d / v, 0.0, &|_| true).is_none());
+        let drc = crate::drc::DrcConfig::from_damping(1.0, h, s.g, 1e-4);
+        let no_pause = TimeLaw::from_dwells(0.0, path.end(), Vec::new(), 0.001, 1.0).nominal_swing(
+            &path,
+            &s,
+            &PlanStart::at_rest(&path),
+            4.0,
+        );
+        assert!(!no_pause.beats_off_and_drc(&path, &s, &drc, 0.001, 4.0, 0.12));
     }
 }

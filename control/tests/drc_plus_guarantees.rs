@@ -266,3 +266,35 @@ fn a_well_excited_estimate_two_percent_off_is_adopted() {
     assert!(adopted.iter().any(|(h, _)| (h / truth - 1.0).abs() < 0.02), "{adopted:?} (true {truth} m)");
     assert!(r.verdict().all(), "{}", describe(&r));
 }
+
+/// Regression: seed 59 of the random family (0.80 s of plan on a 1.39 m cable, period
+/// 2.4 s, believed 14 % long) has no law that cancels within the cap (one needs 3.1 s, 3.9×),
+/// so the guard handed the run to plain DRC, which left 4.48° (`off` 9.17°). Where no law
+/// cancels in time, the law that leaves least by 2× the plan (or plain DRC's end in the
+/// model, if later) now runs when the model gives it no more swing on the way and no more
+/// residual than both, over the guard's whole band of frequencies (±12 %). Measured: 1.41°
+/// residual, 4.23° max (DRC 4.48°), 1.69 s (2.1×; DRC 1.49 s).
+#[test]
+fn a_move_too_short_to_cancel_pauses_where_that_beats_off_and_drc() {
+    let r = random_row(59, None).unwrap();
+    assert!(!r.events.iter().any(|e| matches!(e, PlusEvent::FellBack { .. })), "{}", describe(&r));
+    let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
+    assert!(res(&r.plus) <= 0.5 * res(&r.off).min(res(&r.drc)), "{}", describe(&r));
+    assert!(r.plus.max_swing_rad <= r.off.max_swing_rad.min(r.drc.max_swing_rad), "{}", describe(&r));
+    let plan = r.case.scenario.plan_end();
+    assert!(r.plus.completion_s.is_some_and(|c| c <= GUARD_COMPLETION_CAP * plan), "{}", describe(&r));
+}
+
+/// Regression: seed 157 of the random family (0.89 s of plan on a 2.0 m cable) has a law
+/// that cancels within the cap, but it swings 2.70° on the way in the believed model
+/// against plain DRC's 2.64°, so the guard handed the run to plain DRC, which left 2.62°
+/// where `off` leaves 2.58°: worse than `off`. A law that cancels in part and beats both
+/// over the band now runs there too. Measured: 2.04° max and residual, 2.22 s (2.5×).
+#[test]
+fn a_law_that_would_swing_more_than_plain_drc_gives_way_to_one_that_cancels_in_part() {
+    let r = random_row(157, None).unwrap();
+    assert!(r.events.iter().any(|e| matches!(e, PlusEvent::Partial { .. })), "{}", describe(&r));
+    let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
+    assert!(res(&r.plus) <= res(&r.off).min(res(&r.drc)), "{}", describe(&r));
+    assert!(r.plus.max_swing_rad <= r.off.max_swing_rad.min(r.drc.max_swing_rad), "{}", describe(&r));
+}
