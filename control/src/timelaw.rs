@@ -365,8 +365,8 @@ impl TimeLaw {
     /// much cancellation as it can (a short move cannot cancel within half a period, but a
     /// pause part-way through still takes off part of what it leaves). `None` if even the
     /// least weight does not end by `end`. A law at the full weight that ends in time and
-    /// that `accept` takes is returned without the search. The swing on the way weighs nothing (a mean
-    /// square would buy dwells of its own), except, with a peak target and
+    /// that `accept` takes is returned without the search. The swing on the way weighs
+    /// nothing (a mean square would buy dwells of its own), except, with a peak target and
     /// `hinge_weight > 0`, the swing above it, at `hinge_weight` (s/deg² per swing period).
     pub fn plan_by(
         path: &PlannedPath,
