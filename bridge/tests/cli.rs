@@ -207,6 +207,23 @@ fn show_draws_camera_windows_on_a_display() {
     assert!(shown >= 10, "only {shown} frames drawn");
 }
 
+/// `demo` runs the rig's cable (robot-sim swings what the cameras film): a scenario with
+/// another cable is run on the rig's, and the user is told, with both lengths.
+#[test]
+fn demo_warns_when_the_scenario_cable_is_not_the_rigs() {
+    let dir = scratch("demo-cable");
+    let sc = dir.join("long-cable.toml");
+    std::fs::write(
+        &sc,
+        "residual_window = 0.5\n[path]\nkind = \"polyline\"\npoints = [[0, 0], [0.05, 0]]\naxis_speed = 0.1\n[plant]\ncable_length = 1.6\n",
+    )
+    .unwrap();
+    let out = craneswing().args(["demo", "--controller", "off", "--scenario"]).arg(&sc).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("has a 1.600 m cable, but the rig films a 0.950 m one"), "{err}");
+}
+
 /// The robustness study writes one CSV row per run, the Markdown tables and a plot per
 /// scenario and parameter; drc-plus keeps its path deviation at or below `off`'s throughout.
 #[test]

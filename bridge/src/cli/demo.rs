@@ -51,9 +51,23 @@ pub struct DemoArgs {
     cpu: Option<usize>,
 }
 
+/// A scenario cable this much longer or shorter than the rig's (m) is reported.
+const CABLE_MISMATCH_M: f64 = 1e-6;
+
 pub fn run(a: DemoArgs) -> Result<()> {
     let sc = load_scenario_with_obstacle(&a.scenario, a.obstacle)?;
     let rig = rig_or_default(a.rig.as_deref())?;
+    // The virtual cameras film the rig's cable, and robot-sim swings that one: a scenario
+    // with another cable runs on the rig's (`demo::closed_loop_with`). Say so.
+    if (sc.plant.cable_length - rig.cable_length).abs() > CABLE_MISMATCH_M {
+        eprintln!(
+            "warning: scenario {} has a {:.3} m cable, but the rig films a {:.3} m one and the closed loop runs that (the controller believes {:.3} m); give a rig with the scenario's cable (--rig) to run it as `simulate` does",
+            sc.name,
+            sc.plant.cable_length,
+            rig.cable_length,
+            sc.model_cable_length()
+        );
+    }
     let controllers = parse_controllers(&a.controller)?;
     let mut runs = Vec::new();
     for c in controllers {
