@@ -229,10 +229,9 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             // plain DRC. Otherwise the guard hands the run over at the start: past the cap,
             // to whichever of those two the model prefers; above DRC's swing, to DRC.
             let end = (crate::plus::PARTIAL_END * sc.path.end()).max(with_drc.completion).min(guard.completion_cap);
-            let (drc, window) = (cfg.drc, sc.residual_window);
-            let beats = |l: &crate::timelaw::TimeLaw| {
-                l.beats_off_and_drc(&sc.path, &settings, &drc, sc.dt, window, guard.prior_uncertainty)
-            };
+            let (drc, window, band) = (cfg.drc, sc.residual_window, guard.prior_uncertainty);
+            let yardstick = crate::timelaw::BandOutcomes::new(&sc.path, &settings, &drc, sc.dt, window, band);
+            let beats = |l: &crate::timelaw::TimeLaw| l.beats_off_and_drc(&sc.path, &yardstick);
             let least = crate::plus::PARTIAL_HINGE_WEIGHTS
                 .iter()
                 .filter_map(|&w| crate::timelaw::TimeLaw::plan_by(&sc.path, &settings, sc.dt, tail, end, w, &beats))

@@ -290,6 +290,37 @@ pub fn predict_outcome(
     Outcome { max_swing: max, residual, completion: completion.unwrap_or(f64::INFINITY) }
 }
 
+/// What the plan alone and plain DRC do from rest in the believed model at each swing
+/// frequency `ω (1 + k band)`, k in `BAND_CHECK_POINTS`: the yardstick
+/// [`TimeLaw::beats_off_and_drc`] holds a law to, computed once for all the laws it judges.
+#[derive(Debug, Clone)]
+pub struct BandOutcomes {
+    /// The model at each frequency, with the plan alone's and plain DRC's outcomes there.
+    at: Vec<(LawSettings, Outcome, Outcome)>,
+}
+
+impl BandOutcomes {
+    /// For `path` in the model of `s`, plain DRC's law `drc`, at step `dt` with the residual
+    /// over `window` s (as [`predict_outcome`]), over `ω (1 ± band)`.
+    pub fn new(
+        path: &PlannedPath,
+        s: &LawSettings,
+        drc: &crate::drc::DrcConfig,
+        dt: f64,
+        window: f64,
+        band: f64,
+    ) -> Self {
+        let at = BAND_CHECK_POINTS
+            .iter()
+            .map(|k| {
+                let sf = s.faster(1.0 + k * band);
+                (sf, predict_outcome(path, &sf, None, dt, window), predict_outcome(path, &sf, Some(drc), dt, window))
+            })
+            .collect();
+        Self { at }
+    }
+}
+
 /// A solve for a weight, warm-started from dwells `(l, s)` when given.
 type PlanFn<'a> = dyn Fn(f64, Option<&[(f64, f64)]>) -> TimeLaw + 'a;
 
@@ -411,28 +442,16 @@ impl TimeLaw {
     }
 
     /// Whether this law, planned from rest, swings no more on the way and leaves no more
-    /// residual than both the plan alone and plain DRC (`drc`) in the believed model of
-    /// `s`, at each swing frequency `ω (1 + k band)` for k in `BAND_CHECK_POINTS`: so that
-    /// a cable off by as much as the band allows does not make it the worse choice. The
-    /// plan alone and DRC run as in [`predict_outcome`] (step `dt`, residual over `window`).
-    pub fn beats_off_and_drc(
-        &self,
-        path: &PlannedPath,
-        s: &LawSettings,
-        drc: &crate::drc::DrcConfig,
-        dt: f64,
-        window: f64,
-        band: f64,
-    ) -> bool {
+    /// residual than both the plan alone and plain DRC at each frequency of `band`
+    /// ([`BandOutcomes`]): so that a cable off by as much as the band allows does not make
+    /// it the worse choice.
+    pub fn beats_off_and_drc(&self, path: &PlannedPath, band: &BandOutcomes) -> bool {
         let start = PlanStart::at_rest(path);
         let k_end = self.l.len() - 1;
-        BAND_CHECK_POINTS.iter().all(|k| {
-            let sf = s.faster(1.0 + k * band);
-            let theta = self.predict(path, &sf, &start, self.theta.len());
-            let norm = |t: &[Vector2<f64>]| t.iter().map(|t| t.norm()).fold(0.0, f64::max);
+        let norm = |t: &[Vector2<f64>]| t.iter().map(|t| t.norm()).fold(0.0, f64::max);
+        band.at.iter().all(|(sf, off, with_drc)| {
+            let theta = self.predict(path, sf, &start, self.theta.len());
             let (peak, residual) = (norm(&theta), norm(theta.get(k_end..).unwrap_or(&[])));
-            let off = predict_outcome(path, &sf, None, dt, window);
-            let with_drc = predict_outcome(path, &sf, Some(drc), dt, window);
             residual <= off.residual.min(with_drc.residual) && peak <= off.max_swing.min(with_drc.max_swing)
         })
     }
@@ -1497,6 +1516,6 @@ mod tests {
             &PlanStart::at_rest(&path),
             4.0,
         );
-        assert!(!no_pause.beats_off_and_drc(&path, &s, &drc, 0.001, 4.0, 0.12));
+        assert!(!no_pause.beats_off_and_drc(&path, &BandOutcomes::new(&path, &s, &drc, 0.001, 4.0, 0.12)));
     }
 }
