@@ -127,13 +127,13 @@ pub const QUANTISATION_BIAS: f64 = 0.01;
 /// the plan (`control/tests/runtime.rs`); 12 % (the prior band) made test1 with the length
 /// 10 % short end at 1.60×.
 pub const IDENTIFIED_BAND: f64 = 0.02;
-/// A replan handed out and not back this long after it was asked for (s) is given up (a
 /// Where no law that cancels ends by the cap, the one that leaves least ends by this many
 /// times the plan, or when plain DRC would end if later ([`crate::timelaw::TimeLaw::plan_by`]).
 pub const PARTIAL_END: f64 = 2.0;
 /// The hinge weights (s/deg² per swing period, 0: the mean square instead) such a law is
 /// planned with; of those that beat the plan alone and plain DRC, the least residual runs.
 pub const PARTIAL_HINGE_WEIGHTS: [f64; 4] = [0.0, 1.0, 10.0, 100.0];
+/// A replan handed out and not back this long after it was asked for (s) is given up (a
 /// stalled solver), and the law in force runs on. A simulated replan delay must be below it.
 pub const REPLAN_TIMEOUT_S: f64 = 1.0;
 
