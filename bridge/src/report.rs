@@ -63,6 +63,22 @@ pub fn plus_event_line(controller: craneswing_control::Controller, e: &PlusEvent
     }
 }
 
+/// The log line of a routine replan (`None` for any other event): what the new law leaves,
+/// and what the one it replaced would have left from the same estimated state. `simulate`
+/// logs it at info level (`--verbose`); where both are large, the swing had drifted out of
+/// the law's reach before the replan came.
+pub fn replan_line(controller: craneswing_control::Controller, e: &PlusEvent) -> Option<String> {
+    match e {
+        PlusEvent::Replanned { t, l, added_delay, residual, left } => Some(format!(
+            "{}: replanned at t = {t:.3} s (l = {l:.3} s): the new law adds {added_delay:.3} s and leaves {:.3}° in the believed model; the law in force would have left {:.3}°",
+            controller.name(),
+            residual.to_degrees(),
+            left.to_degrees()
+        )),
+        _ => None,
+    }
+}
+
 /// A readable table (degrees, millimetres, seconds) of several runs.
 pub fn comparison_table(runs: &[Run]) -> String {
     let mut out = String::new();

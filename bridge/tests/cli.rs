@@ -221,6 +221,31 @@ fn demo_warns_when_the_scenario_cable_is_not_the_rigs() {
     assert!(err.contains("has a 1.600 m cable, but the rig films a 0.950 m one"), "{err}");
 }
 
+/// `simulate --verbose` logs each drc-plus replan with what the new law leaves and what the
+/// law it replaced would have left; without `--verbose` the routine replans stay quiet.
+/// Told test1's cable is 1.14 m, the adoption's replan leaves 0.18° where the law for
+/// 1.14 m would have left 0.70°.
+#[test]
+fn simulate_verbose_logs_what_each_replan_leaves() {
+    let sc = scratch("replan-log").join("told-wrong.toml");
+    std::fs::write(&sc, "[path]\nkind = \"test1\"\n[controller]\ncable_length = 1.14\n").unwrap();
+    let run = |verbose: bool| {
+        let mut cmd = craneswing();
+        cmd.args(["simulate", "--controller", "drc-plus", "--scenario"]).arg(&sc);
+        if verbose {
+            cmd.arg("--verbose");
+        }
+        let out = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{err}");
+        err
+    };
+    let err = run(true);
+    let line = err.lines().find(|l| l.contains("drc-plus: replanned at t = ")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains("in the believed model; the law in force would have left"), "{line}");
+    assert!(!run(false).contains("replanned at"));
+}
+
 /// The robustness study writes one CSV row per run, the Markdown tables and a plot per
 /// scenario and parameter; drc-plus keeps its path deviation at or below `off`'s throughout.
 #[test]

@@ -230,6 +230,9 @@ pub struct SolvedPlan {
     pub law: TimeLaw,
     /// The peak target in the new model, to keep from here on.
     pub peak_target: Option<PeakTarget>,
+    /// The residual (rad) the law in force would leave from the same estimated state, in
+    /// the same model ([`TimeLaw::residual_from`]).
+    pub left: f64,
 }
 
 impl PlanRequest {
@@ -246,7 +249,8 @@ impl PlanRequest {
         if peak_target.is_some() {
             settings.peak_target = peak_target;
         }
-        SolvedPlan { law: self.solve_law(&settings), peak_target }
+        let left = self.old.residual_from(&self.path, &settings, &self.start, self.old_nu);
+        SolvedPlan { law: self.solve_law(&settings), peak_target, left }
     }
 
     fn solve_law(&self, settings: &LawSettings) -> TimeLaw {
@@ -911,6 +915,12 @@ pub enum PlusEvent {
         l: f64,
         /// Added delay of the new law from then on (s).
         added_delay: f64,
+        /// The residual the new law leaves in the believed model (rad).
+        residual: f64,
+        /// The residual the law it replaced would have left from the same estimated state
+        /// (rad): where both are large, the state had drifted out of the law's reach before
+        /// the replan was due.
+        left: f64,
     },
 }
 
@@ -978,7 +988,7 @@ impl DrcPlusLoop {
     }
 
     /// Put a law planned from the state at `t_planned` in force at `t`.
-    fn install(&mut self, t: f64, t_planned: f64, SolvedPlan { law, peak_target }: SolvedPlan) {
+    fn install(&mut self, t: f64, t_planned: f64, SolvedPlan { law, peak_target, left }: SolvedPlan) {
         if let (Some(p), Some(r)) = (peak_target, &mut self.controller.cfg.replan) {
             r.settings.peak_target = Some(p);
             self.retarget = None;
@@ -1002,10 +1012,10 @@ impl DrcPlusLoop {
                 return;
             }
         }
-        let added_delay = law.added_delay();
+        let (added_delay, residual) = (law.added_delay(), law.predicted_residual());
         self.controller.install(t, t_planned, law);
         if self.controller.fell_back().is_none() {
-            self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay });
+            self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay, residual, left });
         }
         self.note_fallback();
     }

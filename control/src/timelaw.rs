@@ -956,6 +956,24 @@ impl TimeLaw {
         self.theta.get(k0..).unwrap_or(&[]).iter().map(|t| t.norm()).fold(0.0, f64::max)
     }
 
+    /// The residual (rad) the rest of this law, from clock time `nu` on, leaves in the model
+    /// of `s` from `start`: the largest swing over the tail recorded past the law's end, as
+    /// [`Self::predicted_residual`] takes it. A replan reports it for the law it replaces, so
+    /// that a state that drifted out of reach of the law shows (`PlusEvent::Replanned`).
+    pub fn residual_from(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, nu: f64) -> f64 {
+        let tail = self.theta.len().saturating_sub(self.l.len() - 1);
+        let k_end = ((self.duration() - nu) / self.dt).ceil().max(0.0) as usize;
+        let mut model = *start;
+        let mut peak = 0.0f64;
+        for k in 0..k_end + tail {
+            if k >= k_end {
+                peak = peak.max(model.theta.norm());
+            }
+            model.advance(path.position(self.l_at(nu + (k + 1) as f64 * self.dt)), self.dt, s);
+        }
+        peak
+    }
+
     /// The predicted swing at clock time `ν` (rad); zero past what was recorded.
     pub fn theta_at(&self, nu: f64) -> Vector2<f64> {
         let (k, f) = self.index(nu);
@@ -1477,6 +1495,35 @@ mod tests {
         let max = |l: &TimeLaw| l.theta.iter().map(|t| t.norm()).fold(0.0, f64::max);
         assert!(slow.duration() <= deadline + 1e-9 && slow.duration() > free.duration());
         assert!(max(&slow) < 0.7 * max(&free), "{} vs {}", max(&slow), max(&free));
+    }
+
+    /// What the rest of a law leaves from a state ([`TimeLaw::residual_from`]) is, from rest,
+    /// its own prediction, and past its end the free linear pendulum's amplitude.
+    #[test]
+    fn what_a_law_leaves_from_a_state_is_its_own_prediction_from_rest_and_a_free_swing_past_its_end() {
+        let s = settings(0.95);
+        for path in paths() {
+            let law = TimeLaw::plan(&path, &s, 0.001, 4.0);
+            let from_rest = law.residual_from(&path, &s, &PlanStart::at_rest(&path), 0.0);
+            assert!((from_rest - law.predicted_residual()).abs() < 1e-9, "{from_rest} vs {}", law.predicted_residual());
+            // Past its end the law holds the platform at L: the linear pendulum then keeps
+            // its amplitude √(θ² + (θ̇/ω)²) (0.5° here, from θ = 0.3°, θ̇/ω = 0.4°).
+            let end = path.position(path.end());
+            let w = s.wn();
+            let (theta, theta_dot) = (Vector2::new(0.3f64, 0.0), Vector2::new(0.4 * w, 0.0));
+            let start = PlanStart {
+                l: path.end(),
+                theta: theta.map(f64::to_radians),
+                theta_dot: theta_dot.map(f64::to_radians),
+                q: end,
+                q_dot: Vector2::zeros(),
+                r: end,
+                hold: 0.0,
+                elapsed: law.duration(),
+            };
+            let free = law.residual_from(&path, &s, &start, law.duration()).to_degrees();
+            assert!((free - 0.5).abs() < 0.005, "{free}° against 0.5°");
+        }
     }
 
     /// A move too short to cancel within its time still loses part of its swing to a pause:

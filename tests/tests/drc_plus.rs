@@ -73,7 +73,9 @@ fn identified(run: &Run) -> Vec<f64> {
 
 /// Told the cable is 0.76 or 1.14 m, drc-plus finds the 0.95 m from the swing. Measured
 /// (last estimate adopted): 0.947 / 0.949 m (test1), 0.925 / 0.955 m (test2); with the
-/// length right it adopts nothing.
+/// length right it adopts nothing. The law the first adoption leads to leaves (in the new
+/// model) 0.089 / 0.177° (test1) and 0.042 / 0.041° (test2), where the law for the wrong
+/// length would have left 0.70 / 0.70° and 1.29 / 1.37° from the same state.
 #[test]
 fn drc_plus_identifies_the_cable_length_it_was_told_wrong() {
     for base in [Scenario::test1(), Scenario::test2()] {
@@ -83,6 +85,14 @@ fn drc_plus_identifies_the_cable_length_it_was_told_wrong() {
             let found = identified(&run);
             let last = *found.last().unwrap_or_else(|| panic!("{} h×{h_err}: nothing identified", base.name));
             assert!((last / 0.95 - 1.0).abs() < 0.04, "{} h×{h_err}: {found:?}", base.name);
+            // The replan the first adoption leads to leaves, in the new model, less than the
+            // law planned for the wrong length would have from the same estimated state.
+            let first = run.plus_events.windows(2).find_map(|w| match w {
+                [PlusEvent::Identified { .. }, PlusEvent::Replanned { residual, left, .. }] => Some((*residual, *left)),
+                _ => None,
+            });
+            let (residual, left) = first.unwrap_or_else(|| panic!("{} h×{h_err}: {:?}", base.name, run.plus_events));
+            assert!(2.0 * residual < left, "{} h×{h_err}: {residual} vs {left}", base.name);
         }
     }
 }

@@ -99,6 +99,9 @@ pub fn run(a: SimulateArgs) -> Result<()> {
                 if let Some(line) = report::plus_event_line(r.controller, e, sc.model_cable_length()) {
                     eprintln!("{line}");
                 }
+                if let Some(line) = report::replan_line(r.controller, e) {
+                    tracing::info!("{line}");
+                }
             }
         }
     }
