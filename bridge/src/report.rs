@@ -260,6 +260,9 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
             None => "drc-plus's replans were solved in place (a live loop solves them on a thread of its own: `--replan-delay` runs them late).".to_string(),
         }
     );
+    if let Some(k) = rows.first().map(|r| r.noise_seed).filter(|k| *k != 0) {
+        md.push_str(&format!("The sensor noise was drawn with `--noise-seed {k}` (XORed into each case's sensor seed; run one again with `--scenario random-<seed> --noise-seed {k}`).\n\n"));
+    }
     let verdicts: Vec<_> = rows.iter().map(|r| r.verdict()).collect();
     let count = |f: &dyn Fn(&craneswing_control::sweep::Verdict) -> bool| verdicts.iter().filter(|v| f(v)).count();
     md.push_str("| drc-plus keeps | cases |\n|---|---|\n");
@@ -328,7 +331,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
 pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     use craneswing_control::Controller;
     let io = |p: &Path, source| BridgeError::Io { path: p.to_path_buf(), source };
-    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s\n");
+    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s,noise_seed\n");
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.6e}"));
     for r in rows {
         let sc = &r.case.scenario;
@@ -338,7 +341,7 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
         };
         for (c, m) in [(Controller::Off, &r.off), (Controller::Drc, &r.drc), (Controller::DrcPlus, &r.plus)] {
             csv.push_str(&format!(
-                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{}\n",
+                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{},{}\n",
                 r.case.seed,
                 sc.plan_end(),
                 r.case.axis_speed,
@@ -356,7 +359,8 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
                     r.replan_delay.map_or(String::new(), |d| d.to_string())
                 } else {
                     String::new()
-                }
+                },
+                r.noise_seed
             ));
         }
     }

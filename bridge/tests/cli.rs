@@ -252,7 +252,7 @@ fn simulate_verbose_logs_what_each_replan_leaves() {
 fn sweep_writes_the_study() {
     let dir = scratch("sweep");
     let out = craneswing()
-        .args(["simulate", "--sweep", "--random-from", "1", "--random-cases", "2", "--out"])
+        .args(["simulate", "--sweep", "--random-from", "1", "--random-cases", "2", "--noise-seed", "3", "--out"])
         .arg(&dir)
         .output()
         .unwrap();
@@ -278,14 +278,17 @@ fn sweep_writes_the_study() {
     // The random-path study: one row per case and controller, its table and its plot.
     let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
     assert!(md.contains("## Random paths (2 seeded cases)") && md.contains("Seeds 1–2;"), "{md}");
+    assert!(md.contains("drawn with `--noise-seed 3`"), "{md}");
     let random = std::fs::read_to_string(dir.join("random.csv")).unwrap();
     assert_eq!(random.lines().count(), 1 + 2 * 3, "{random}");
+    assert!(random.lines().next().is_some_and(|h| h.ends_with(",replan_delay_s,noise_seed")), "{random}");
+    assert!(random.lines().skip(1).all(|l| l.ends_with(",3")), "{random}");
     assert!(dir.join("sweep_random.png").exists());
-    // A case runs again on its own by its seed, with the numbers of its row.
+    // A case runs again on its own by its seed and noise seed, with the numbers of its row.
     let row: Vec<&str> =
         random.lines().find(|l| l.starts_with("1,") && l.contains(",drc-plus,")).unwrap().split(',').collect();
     let out = craneswing()
-        .args(["simulate", "--scenario", "random-1", "--controller", "drc-plus", "--json"])
+        .args(["simulate", "--scenario", "random-1", "--controller", "drc-plus", "--noise-seed", "3", "--json"])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

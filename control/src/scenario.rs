@@ -245,6 +245,14 @@ impl Scenario {
         }
     }
 
+    /// The same scenario with its sensor noise drawn from another seed (`k` XORed into the
+    /// sensor's; 0: unchanged): a second draw of the same case, to tell what a change does
+    /// from what the noise's draw does.
+    pub fn with_noise_seed(mut self, k: u64) -> Self {
+        self.sensor.seed ^= k;
+        self
+    }
+
     /// The plan's end `L` (s).
     pub fn plan_end(&self) -> f64 {
         self.path.end()
@@ -945,6 +953,16 @@ mod tests {
         assert!((sc.plan_end() - 2.0).abs() < 1e-12);
         assert_eq!(sc.controller.lambda, 1e-4);
         assert_eq!(sc.plant.cable_length, 0.95);
+    }
+
+    /// Another noise seed changes the sensor's seed and nothing else; 0 changes nothing.
+    #[test]
+    fn a_noise_seed_draws_the_same_case_with_other_noise() {
+        let sc = crate::random::random_case(1).scenario;
+        assert_eq!(sc.clone().with_noise_seed(0), sc);
+        let other = sc.clone().with_noise_seed(3);
+        assert_ne!(other.sensor.seed, sc.sensor.seed);
+        assert_eq!(Scenario { sensor: SensorParams { seed: sc.sensor.seed, ..other.sensor }, ..other }, sc);
     }
 
     /// `random-<seed>` names the random family's case of that seed (the sweep's rows), and

@@ -118,6 +118,9 @@ pub struct RandomRow {
     /// drc-plus's replans were put in force this long after they were asked for (s);
     /// `None`: solved in place.
     pub replan_delay: Option<f64>,
+    /// XORed into the case's sensor noise seed ([`Scenario::with_noise_seed`]; 0: the case
+    /// as generated).
+    pub noise_seed: u64,
 }
 
 /// Which of the study's properties a case keeps (true: kept).
@@ -178,28 +181,32 @@ impl RandomRow {
 }
 
 /// Run `off`, `drc` and `drc-plus` on the random case of each seed, drc-plus's replans
-/// returned `replan_delay` s late (`None`: in place); `progress(done, total)` after each case.
+/// returned `replan_delay` s late (`None`: in place), the sensor noise drawn with
+/// `noise_seed` ([`Scenario::with_noise_seed`]); `progress(done, total)` after each case.
 pub fn random_study(
     seeds: std::ops::Range<u64>,
     replan_delay: Option<f64>,
+    noise_seed: u64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<RandomRow>> {
     let total = seeds.clone().count();
     let mut rows = Vec::with_capacity(total);
     for seed in seeds {
-        rows.push(random_row(seed, replan_delay)?);
+        rows.push(random_row(seed, replan_delay, noise_seed)?);
         progress(rows.len(), total);
     }
     Ok(rows)
 }
 
 /// `off`, `drc` and `drc-plus` on the random case of `seed`, drc-plus's replans returned
-/// `replan_delay` s late (`None`: solved in place).
-pub fn random_row(seed: u64, replan_delay: Option<f64>) -> Result<RandomRow> {
-    let case = crate::random::random_case(seed);
+/// `replan_delay` s late (`None`: solved in place), the sensor noise drawn with `noise_seed`
+/// (0: as the case was generated).
+pub fn random_row(seed: u64, replan_delay: Option<f64>, noise_seed: u64) -> Result<RandomRow> {
+    let mut case = crate::random::random_case(seed);
+    case.scenario = case.scenario.with_noise_seed(noise_seed);
     let sc = &case.scenario;
     let off = simulate(sc, Controller::Off)?.metrics;
     let drc = simulate(sc, Controller::Drc)?.metrics;
     let run = crate::sim::simulate_with_progress(sc, Controller::DrcPlus, replan_delay, &mut |_, _| {})?;
-    Ok(RandomRow { off, drc, plus: run.metrics, events: run.plus_events, case, replan_delay })
+    Ok(RandomRow { off, drc, plus: run.metrics, events: run.plus_events, case, replan_delay, noise_seed })
 }

@@ -104,7 +104,9 @@ fn rows(seeds: std::ops::Range<u64>, replan_delay: Option<f64>) -> Vec<RandomRow
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let mine: Vec<u64> = seeds.iter().copied().skip(w).step_by(workers).collect();
-                scope.spawn(move || mine.into_iter().map(|s| random_row(s, replan_delay).unwrap()).collect::<Vec<_>>())
+                scope.spawn(move || {
+                    mine.into_iter().map(|s| random_row(s, replan_delay, 0).unwrap()).collect::<Vec<_>>()
+                })
             })
             .collect();
         handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
@@ -261,7 +263,7 @@ fn the_guard_leaves_an_obstacle_to_drc_on_the_deviation() {
 fn a_well_excited_estimate_two_percent_off_is_adopted() {
     let case = craneswing_control::random::random_case(75);
     let truth = case.scenario.plant.cable_length;
-    let r = random_row(75, None).unwrap();
+    let r = random_row(75, None, 0).unwrap();
     let adopted = identified(&r.events);
     assert!(adopted.iter().any(|(h, _)| (h / truth - 1.0).abs() < 0.02), "{adopted:?} (true {truth} m)");
     assert!(r.verdict().all(), "{}", describe(&r));
@@ -276,7 +278,7 @@ fn a_well_excited_estimate_two_percent_off_is_adopted() {
 /// residual, 4.23° max (DRC 4.48°), 1.69 s (2.1×; DRC 1.49 s).
 #[test]
 fn a_move_too_short_to_cancel_pauses_where_that_beats_off_and_drc() {
-    let r = random_row(59, None).unwrap();
+    let r = random_row(59, None, 0).unwrap();
     assert!(!r.events.iter().any(|e| matches!(e, PlusEvent::FellBack { .. })), "{}", describe(&r));
     let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
     assert!(res(&r.plus) <= 0.5 * res(&r.off).min(res(&r.drc)), "{}", describe(&r));
@@ -292,7 +294,7 @@ fn a_move_too_short_to_cancel_pauses_where_that_beats_off_and_drc() {
 /// over the band now runs there too. Measured: 2.04° max and residual, 2.22 s (2.5×).
 #[test]
 fn a_law_that_would_swing_more_than_plain_drc_gives_way_to_one_that_cancels_in_part() {
-    let r = random_row(157, None).unwrap();
+    let r = random_row(157, None, 0).unwrap();
     assert!(r.events.iter().any(|e| matches!(e, PlusEvent::Partial { .. })), "{}", describe(&r));
     let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
     assert!(res(&r.plus) <= res(&r.off).min(res(&r.drc)), "{}", describe(&r));

@@ -45,6 +45,11 @@ pub struct SimulateArgs {
     /// (the test1/test2 rows are solved in place). Without it replans are solved in place.
     #[arg(long, value_name = "SECONDS")]
     replan_delay: Option<f64>,
+    /// Draw the sensor noise from another seed: K is XORed into the scenario's sensor seed
+    /// (with --sweep, every case's; 0: as given). The same cases with another draw of the
+    /// noise tell what a change does from what the draw does; `random.csv` records it.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    noise_seed: u64,
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
@@ -63,22 +68,24 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         };
         let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out/sweep"));
         let pb = progress_bar(0, "sweep");
-        let rows = craneswing_control::sweep::sweep(&[Scenario::test1(), Scenario::test2()], &mut |d, t| {
+        let bases = [Scenario::test1(), Scenario::test2()].map(|s| s.with_noise_seed(a.noise_seed));
+        let rows = craneswing_control::sweep::sweep(&bases, &mut |d, t| {
             pb.set_length(t as u64);
             pb.set_position(d as u64);
         })?;
         pb.finish_and_clear();
         let pb = progress_bar(0, "random paths");
-        let random = craneswing_control::sweep::random_study(a.random_from..end, a.replan_delay, &mut |d, t| {
-            pb.set_length(t as u64);
-            pb.set_position(d as u64);
-        })?;
+        let random =
+            craneswing_control::sweep::random_study(a.random_from..end, a.replan_delay, a.noise_seed, &mut |d, t| {
+                pb.set_length(t as u64);
+                pb.set_position(d as u64);
+            })?;
         pb.finish_and_clear();
         let files = report::write_sweep(&rows, &random, &dir)?;
         outln!("{} runs; wrote {} files (sweep.csv, sweep.md, plots) to {}", rows.len(), files.len(), dir.display())?;
         return Ok(());
     }
-    let sc = load_scenario_with_obstacle(&a.scenario, a.obstacle)?;
+    let sc = load_scenario_with_obstacle(&a.scenario, a.obstacle)?.with_noise_seed(a.noise_seed);
     let controllers = parse_controllers(&a.controller)?;
     let mut runs = Vec::new();
     for c in controllers {
