@@ -450,7 +450,7 @@ impl TimeLaw {
         let k_end = self.l.len() - 1;
         let norm = |t: &[Vector2<f64>]| t.iter().map(|t| t.norm()).fold(0.0, f64::max);
         band.at.iter().all(|(sf, off, with_drc)| {
-            let theta = self.predict(path, sf, &start, self.theta.len());
+            let theta = self.predict(path, sf, &start, 0.0, self.theta.len());
             let (peak, residual) = (norm(&theta), norm(theta.get(k_end..).unwrap_or(&[])));
             residual <= off.residual.min(with_drc.residual) && peak <= off.max_swing.min(with_drc.max_swing)
         })
@@ -904,19 +904,20 @@ impl TimeLaw {
     /// `tail` s past its end (semi-implicit Euler at the law's step).
     fn nominal_swing(mut self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, tail: f64) -> Self {
         let n = self.l.len() + (tail / self.dt).ceil() as usize;
-        self.theta = self.predict(path, s, start, n);
+        self.theta = self.predict(path, s, start, 0.0, n);
         self.peak = self.theta.iter().map(|t| t.norm()).fold(0.0, f64::max);
         self.band.clear();
         self
     }
 
-    /// The swing the linear model of `s` predicts under the law from `start`, `n` steps.
-    fn predict(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, n: usize) -> Vec<Vector2<f64>> {
+    /// The swing the linear model of `s` predicts under the law from `start` at clock time
+    /// `nu`, `n` steps.
+    fn predict(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, nu: f64, n: usize) -> Vec<Vector2<f64>> {
         let mut model = *start;
         let mut out = Vec::with_capacity(n);
         for k in 0..n {
             out.push(model.theta);
-            model.advance(path.position(self.l_at((k + 1) as f64 * self.dt)), self.dt, s);
+            model.advance(path.position(self.l_at(nu + (k + 1) as f64 * self.dt)), self.dt, s);
         }
         out
     }
@@ -929,7 +930,7 @@ impl TimeLaw {
         let n = self.theta.len();
         let at = |f: f64| {
             let sf = s.faster(f);
-            self.predict(path, &sf, start, n)
+            self.predict(path, &sf, start, 0.0, n)
         };
         let (lo, hi) = (at(1.0 - rel), at(1.0 + rel));
         self.band = (0..n).map(|k| (lo[k] - self.theta[k]).norm().max((hi[k] - self.theta[k]).norm())).collect();
@@ -963,15 +964,8 @@ impl TimeLaw {
     pub fn residual_from(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, nu: f64) -> f64 {
         let tail = self.theta.len().saturating_sub(self.l.len() - 1);
         let k_end = ((self.duration() - nu) / self.dt).ceil().max(0.0) as usize;
-        let mut model = *start;
-        let mut peak = 0.0f64;
-        for k in 0..k_end + tail {
-            if k >= k_end {
-                peak = peak.max(model.theta.norm());
-            }
-            model.advance(path.position(self.l_at(nu + (k + 1) as f64 * self.dt)), self.dt, s);
-        }
-        peak
+        let theta = self.predict(path, s, start, nu, k_end + tail);
+        theta[k_end..].iter().map(|t| t.norm()).fold(0.0, f64::max)
     }
 
     /// The predicted swing at clock time `ν` (rad); zero past what was recorded.
