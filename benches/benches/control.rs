@@ -90,6 +90,7 @@ fn drc_plus_planning(c: &mut Criterion) {
         deadline: None,
         robustness: 0.0,
         peak_target: None,
+        sensor: None,
     };
     for (name, path) in
         [("test1", PlannedPath::Polyline(Polyline::test1())), ("test2", PlannedPath::FigureEight(FigureEight::test2()))]

@@ -12,6 +12,14 @@
 use nalgebra::{Matrix2, Vector2};
 use std::collections::VecDeque;
 
+/// drc-plus's process noise (rad/s²/√Hz), the model error the filter allows for. Less
+/// trusts the model more and averages the camera's 4 mrad step better (0.01: test1's
+/// estimate 0.055° RMS off the truth instead of 0.075°), but follows what the model does
+/// not explain more slowly: at 0.01 test1's platform goes 28 mm on after the load meets
+/// the obstacle (19 mm at 0.05), and the shaped law's corner leaves 0.32° (0.28°). The
+/// README's "Measured and left out" has the random family's counts for both.
+pub const DRC_PLUS_ACCEL_STD: f64 = 0.05;
+
 /// Estimator settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimatorParams {

@@ -199,6 +199,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             deadline: c.plus_completion_target.map(|f| f * sc.path.end()),
             robustness: c.plus_robustness,
             peak_target: None,
+            sensor: Some(sc.sensor),
         };
         let tail = sc.residual_window + 2.0;
         // What the plan alone and plain DRC would do in the believed model: the law is to
@@ -261,7 +262,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             g: sc.plant.g,
             omega: sc.plant.omega,
             meas_std,
-            accel_std: 0.05,
+            accel_std: crate::estimator::DRC_PLUS_ACCEL_STD,
             history_s: 0.5,
         },
         t_start,

@@ -154,9 +154,10 @@ fn drc_plus_is_never_worse_than_off_or_drc_with_its_replans_solved_late() {
 /// for step: the same metrics to the last digit.
 #[test]
 fn a_law_that_cannot_end_in_time_leaves_the_run_to_plain_drc_or_the_plan() {
-    // Two 5 cm segments at 0.3 m/s on a 3 m cable: 0.33 s of plan against a 3.5 s period.
+    // Two 10 cm segments at 0.3 m/s on a 3 m cable: 0.67 s of plan against a 3.5 s period.
+    // (With 5 cm segments a law that cancels in part now beats both by 0.3 % in the model.)
     let mut sc = Scenario::test1();
-    let pts = vec![Vector2::new(0.0, 0.0), Vector2::new(0.05, 0.0), Vector2::new(0.05, 0.05)];
+    let pts = vec![Vector2::new(0.0, 0.0), Vector2::new(0.1, 0.0), Vector2::new(0.1, 0.1)];
     sc.path = PlannedPath::Polyline(Polyline::with_axis_speed(pts, 0.3).unwrap());
     sc.plant.cable_length = 3.0;
     let plus = simulate(&sc, Controller::DrcPlus).unwrap();
@@ -169,14 +170,18 @@ fn a_law_that_cannot_end_in_time_leaves_the_run_to_plain_drc_or_the_plan() {
     assert!(plus.samples.iter().zip(&other.samples).all(|(a, b)| a.q_ref == b.q_ref));
 }
 
-/// Regression: seed 99 of the random family (9.8 s of plan, the cable believed 11 % long)
-/// swung 2.0° under drc-plus against plain DRC's 1.07°. The frequency was identified at
-/// 6.6 s, and the law replanned for it from the swinging state predicted 2.2° against the
-/// 1.1° plain DRC swings in the new model. Such an adoption is now undone and the law in
-/// force runs on. (Seed 99 is outside the seeds the planner's constants were tuned on.)
+/// Regression: an identification whose law, replanned from the swinging state, would
+/// swing more than plain DRC in the new model is undone, and the law in force runs on.
+/// Seed 99 of the random family (9.8 s of plan, the cable believed 11 % long) swung 2.0°
+/// under drc-plus against plain DRC's 1.07° before this was so; since plain DRC's model
+/// reads the swing through the sensor, its estimate comes later and is no longer refused.
+/// Seed 253 (a 2.29 m cable believed 16 % long, 14.3 s of plan) is: at 2.0 s the law for
+/// 2.315 m would swing 2.65° against 2.56°. Measured: max 1.99° and residual 0.09° against
+/// DRC's 2.77° and 2.77°; with the adoption kept it swings 2.65° (0.95× DRC's). (Seeds 99
+/// and 253 are outside the seeds the planner's constants were tuned on.)
 #[test]
 fn an_identification_whose_law_would_swing_more_than_plain_drc_is_not_adopted() {
-    let sc = craneswing_control::random::random_case(99).scenario;
+    let sc = craneswing_control::random::random_case(253).scenario;
     let plus = simulate(&sc, Controller::DrcPlus).unwrap();
     let refused: Vec<(f64, f64)> = plus
         .plus_events
@@ -190,8 +195,7 @@ fn an_identification_whose_law_would_swing_more_than_plain_drc_is_not_adopted() 
     let drc = simulate(&sc, Controller::Drc).unwrap().metrics;
     let off = simulate(&sc, Controller::Off).unwrap().metrics;
     let m = plus.metrics;
-    // Measured: max 0.93° against DRC's 1.07°, residual 0.05° against 1.07°.
-    assert!(m.max_swing_rad <= drc.max_swing_rad.min(off.max_swing_rad), "{m:?} vs {drc:?}");
+    assert!(m.max_swing_rad <= 0.8 * drc.max_swing_rad.min(off.max_swing_rad), "{m:?} vs {drc:?}");
     assert!(m.residual_peak_rad.unwrap() <= 0.3f64.to_radians(), "{m:?}");
 }
 
@@ -200,7 +204,7 @@ fn an_identification_whose_law_would_swing_more_than_plain_drc_is_not_adopted() 
 /// in the path asked for quick replans, which keep the old law's weights and do not look
 /// for the peak target: their laws predicted up to 1.5° against the target's 1.03°. Such a
 /// replan is now solved in full too, and the law that swings less is taken (measured:
-/// 0.76° max and 0.19° residual, against DRC's 0.94° and 0.94°). (Seed 94 is
+/// 0.71° max and 0.20° residual, against DRC's 0.94° and 0.94°). (Seed 94 is
 /// outside the seeds the planner's constants were tuned on.)
 #[test]
 fn a_quick_replan_above_the_peak_target_is_solved_in_full() {
@@ -274,14 +278,16 @@ fn a_well_excited_estimate_two_percent_off_is_adopted() {
 /// so the guard handed the run to plain DRC, which left 4.48° (`off` 9.17°). Where no law
 /// cancels in time, the law that leaves least by 2× the plan (or plain DRC's end in the
 /// model, if later) now runs when the model gives it no more swing on the way and no more
-/// residual than both, over the guard's whole band of frequencies (±12 %). Measured: 1.41°
-/// residual, 4.23° max (DRC 4.48°), 1.69 s (2.1×; DRC 1.49 s).
+/// residual than both, over the guard's whole band of frequencies (±12 %). Measured: 2.87°
+/// residual, 3.41° max (DRC 4.48°), 1.68 s (2.1×; DRC 1.49 s). Before plain DRC's model
+/// read the swing through the sensor, the law taken left 1.41° but swung 4.23°: the
+/// sensor's DRC swings less on the way in the model, and holds the law to that.
 #[test]
 fn a_move_too_short_to_cancel_pauses_where_that_beats_off_and_drc() {
     let r = random_row(59, None, 0).unwrap();
     assert!(!r.events.iter().any(|e| matches!(e, PlusEvent::FellBack { .. })), "{}", describe(&r));
     let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
-    assert!(res(&r.plus) <= 0.5 * res(&r.off).min(res(&r.drc)), "{}", describe(&r));
+    assert!(res(&r.plus) <= 0.7 * res(&r.off).min(res(&r.drc)), "{}", describe(&r));
     assert!(r.plus.max_swing_rad <= r.off.max_swing_rad.min(r.drc.max_swing_rad), "{}", describe(&r));
     let plan = r.case.scenario.plan_end();
     assert!(r.plus.completion_s.is_some_and(|c| c <= GUARD_COMPLETION_CAP * plan), "{}", describe(&r));
@@ -299,4 +305,51 @@ fn a_law_that_would_swing_more_than_plain_drc_gives_way_to_one_that_cancels_in_p
     let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
     assert!(res(&r.plus) <= res(&r.off).min(res(&r.drc)), "{}", describe(&r));
     assert!(r.plus.max_swing_rad <= r.off.max_swing_rad.min(r.drc.max_swing_rad), "{}", describe(&r));
+}
+
+/// The yardstick a law is held to is plain DRC's run in the believed model, and plain DRC
+/// reads the swing through the sensor: sampled at 60 Hz, 1–3 samples late, quantised to
+/// 4 mrad, noisy. Modelled so (with a noise draw of the model's own), its largest swing is
+/// within a few per cent of the simulated DRC's (the spherical pendulum, the real sensor's
+/// draw); DRC acting on the model's own swing is further off, most often above. Measured on
+/// seeds 0–23 with the cable length known: 3.5 % RMS relative error against 13.6 %, above
+/// by more than 2 % in 4 cases against 13 (on seeds 0–119: 3.5 % against 10.3 %, 16 and 59
+/// cases). A law held below a target above the real DRC may swing more than it.
+#[test]
+fn plain_drcs_model_reads_the_swing_through_the_sensor() {
+    use craneswing_control::timelaw::{predict_outcome, LawSettings};
+    let (mut err_sensed, mut err_ideal, mut n) = (0.0, 0.0, 0.0);
+    let (mut above_sensed, mut above_ideal) = (0, 0);
+    for seed in 0..24 {
+        let sc = craneswing_control::random::random_case(seed).scenario;
+        let real = simulate(&sc, Controller::Drc).unwrap().metrics.max_swing_rad;
+        let drc = craneswing_control::drc::DrcConfig {
+            gains: craneswing_control::sim::scenario_gains(&sc).unwrap(),
+            lambda: sc.controller.lambda,
+            limits: sc.controller.limits,
+        };
+        let ideal = LawSettings {
+            cable_length: sc.plant.cable_length,
+            g: sc.plant.g,
+            omega: sc.plant.omega,
+            swing_weight: 0.0,
+            vertex_dwell: 0.05,
+            approach_speed: 1.0,
+            deadline: None,
+            robustness: 0.0,
+            peak_target: None,
+            sensor: None,
+        };
+        let sensed = LawSettings { sensor: Some(sc.sensor), ..ideal };
+        let model = |s: &LawSettings| predict_outcome(&sc.path, s, Some(&drc), sc.dt, sc.residual_window).max_swing;
+        let (a, b) = (model(&sensed) / real - 1.0, model(&ideal) / real - 1.0);
+        err_sensed += a * a;
+        err_ideal += b * b;
+        above_sensed += usize::from(a > 0.02);
+        above_ideal += usize::from(b > 0.02);
+        n += 1.0;
+    }
+    let (err_sensed, err_ideal) = ((err_sensed / n).sqrt(), (err_ideal / n).sqrt());
+    assert!(err_sensed < 0.06 && err_sensed < 0.5 * err_ideal, "sensed {err_sensed}, ideal {err_ideal}");
+    assert!(above_sensed < above_ideal, "above by 2 %: sensed {above_sensed}, ideal {above_ideal}");
 }

@@ -2,7 +2,7 @@
 //! controller's cable length 20 % off: the goals of issue 5. Measured values (README) are
 //! in the comments.
 
-use craneswing_control::estimator::{EstimatorParams, SwingEstimator};
+use craneswing_control::estimator::{EstimatorParams, SwingEstimator, DRC_PLUS_ACCEL_STD};
 use craneswing_control::plus::PlusEvent;
 use craneswing_control::scenario::PlusTimeLaw;
 use craneswing_control::{
@@ -224,7 +224,7 @@ fn estimator_vs_held_sample(model_h: f64) -> (f64, f64) {
             g: 9.81,
             omega: 40.0,
             meas_std: 4e-3 / 12f64.sqrt(),
-            accel_std: 0.05,
+            accel_std: DRC_PLUS_ACCEL_STD,
             history_s: 0.5,
         },
         0.0,
@@ -251,9 +251,11 @@ fn estimator_vs_held_sample(model_h: f64) -> (f64, f64) {
     ((e_est / n as f64).sqrt(), (e_held / n as f64).sqrt())
 }
 
-/// Measured: exact model 1.01e-3 against 3.18e-3 rad for the held sample (×3.1); model
-/// cable length 20 % long 1.06e-3 (×3.0), 20 % short 1.08e-3. Most of what is left is the
-/// 4e-3 rad quantisation, which is not white noise.
+/// Measured with drc-plus's process noise ([`DRC_PLUS_ACCEL_STD`]): exact model 1.01e-3
+/// against 3.18e-3 rad for the held sample (×3.1); model cable length 20 % long 1.06e-3
+/// (×3.0), 20 % short 1.08e-3. Most of what is left is the 4e-3 rad quantisation, which is
+/// not white noise. (At 0.01 the exact model gains, 0.56e-3, and the 20 % short one loses:
+/// 1.62e-3, ×2.0.)
 #[test]
 fn estimator_tracks_the_current_swing_better_than_the_delayed_sample() {
     for h in [0.95, 0.95 * 1.2, 0.95 * 0.8] {
