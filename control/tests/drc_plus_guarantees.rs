@@ -175,7 +175,7 @@ fn a_law_that_cannot_end_in_time_leaves_the_run_to_plain_drc_or_the_plan() {
 /// Seed 99 of the random family (9.8 s of plan, the cable believed 11 % long) swung 2.0°
 /// under drc-plus against plain DRC's 1.07° before this was so; since plain DRC's model
 /// reads the swing through the sensor, its estimate comes later and is no longer refused.
-/// Seed 253 (a 2.29 m cable believed 16 % long, 14.3 s of plan) is: at 2.0 s the law for
+/// Seed 253 (a 2.34 m cable believed 14 % long, 14.3 s of plan) is: at 2.0 s the law for
 /// 2.315 m would swing 2.65° against 2.56°. Measured: max 1.99° and residual 0.09° against
 /// DRC's 2.77° and 2.77°; with the adoption kept it swings 2.65° (0.95× DRC's). (Seeds 99
 /// and 253 are outside the seeds the planner's constants were tuned on.)
