@@ -281,8 +281,9 @@ pub fn predict_outcome(
 ) -> Outcome {
     let mut model = PlanStart::at_rest(path);
     let mut law = drc.map(|c| crate::drc::Drc::new(*c, 0.0));
-    let mut sensor = s
-        .sensor
+    // Only plain DRC reads the sensor; the plan alone does not.
+    let mut sensor = drc
+        .and(s.sensor)
         .map(|p| crate::sensor::SwingSensor::new(crate::sensor::SensorParams { seed: p.seed ^ MODEL_NOISE_SEED, ..p }));
     let mut seen = Vector2::zeros();
     let (mut max, mut residual, mut completion) = (0.0f64, 0.0f64, None::<f64>);
