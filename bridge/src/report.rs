@@ -275,6 +275,17 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
         "| (the guard handed over to plain DRC) | {} / {n} |\n",
         rows.iter().filter(|r| r.fell_back()).count()
     ));
+    let unreachable: Vec<String> =
+        rows.iter().filter(|r| !r.goal_reachable_in_time()).map(|r| r.case.seed.to_string()).collect();
+    md.push_str(&format!(
+        "\nNo law on the path, whatever the controller, can leave ≤ 0.3° and end within 2× the plan on {} of the {n} cases{}: the least residual any law leaves by then (`craneswing_control::bound`, from the linear pendulum alone) is above the goal. There the two properties conflict.\n",
+        unreachable.len(),
+        match unreachable.len() {
+            0 => String::new(),
+            1 => format!(" (seed {})", unreachable[0]),
+            _ => format!(" (seeds {})", unreachable.join(", ")),
+        }
+    ));
     let quantiles = |mut v: Vec<f64>| -> String {
         v.sort_by(f64::total_cmp);
         if v.is_empty() {
@@ -298,7 +309,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     md.push_str(&line("max swing (deg)", &|_, m| m.max_swing_rad * deg));
     md.push_str(&line("completion (× plan)", &|r, m| comp(m, r)));
     md.push_str(&line("path deviation (mm)", &|_, m| m.path_dev_m * 1e3));
-    md.push_str("\n| seed | segments | plan (s) | axis speed (m/s) | cable (m) | length error | residual off / drc / plus (deg) | max off / drc / plus (deg) | plus completion (× plan) | drc-plus keeps |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str("\n| seed | segments | plan (s) | axis speed (m/s) | cable (m) | length error | residual off / drc / plus (deg) | least any law leaves by 2× (deg) | max off / drc / plus (deg) | plus completion (× plan) | drc-plus keeps |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (r, v) in rows.iter().zip(&verdicts) {
         let sc = &r.case.scenario;
         let segments = match &sc.path {
@@ -306,7 +317,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
             craneswing_control::PlannedPath::FigureEight(_) => 0,
         };
         md.push_str(&format!(
-            "| {} | {segments} | {:.1} | {:.3} | {:.2} | {:+.1} % | {:.3} / {:.3} / {:.3} | {:.3} / {:.3} / {:.3} | {:.2} | {} |\n",
+            "| {} | {segments} | {:.1} | {:.3} | {:.2} | {:+.1} % | {:.3} / {:.3} / {:.3} | {} | {:.3} / {:.3} / {:.3} | {:.2} | {} |\n",
             r.case.seed,
             sc.plan_end(),
             r.case.axis_speed,
@@ -315,6 +326,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
             res(&r.off),
             res(&r.drc),
             res(&r.plus),
+            r.least_residual_by_limit.map_or("none ends".to_string(), |b| format!("{:.3}", b * deg)),
             r.off.max_swing_rad * deg,
             r.drc.max_swing_rad * deg,
             r.plus.max_swing_rad * deg,
@@ -331,7 +343,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
 pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     use craneswing_control::Controller;
     let io = |p: &Path, source| BridgeError::Io { path: p.to_path_buf(), source };
-    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s,noise_seed\n");
+    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s,noise_seed,least_residual_by_limit_rad\n");
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.6e}"));
     for r in rows {
         let sc = &r.case.scenario;
@@ -341,7 +353,7 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
         };
         for (c, m) in [(Controller::Off, &r.off), (Controller::Drc, &r.drc), (Controller::DrcPlus, &r.plus)] {
             csv.push_str(&format!(
-                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{},{}\n",
+                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{},{},{}\n",
                 r.case.seed,
                 sc.plan_end(),
                 r.case.axis_speed,
@@ -360,7 +372,8 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
                 } else {
                     String::new()
                 },
-                r.noise_seed
+                r.noise_seed,
+                opt(r.least_residual_by_limit)
             ));
         }
     }
@@ -401,11 +414,19 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
     crate::plot::draw_panels(
         &png,
         &[
-            panel(
-                "residual swing (4 s after the end)",
-                "deg",
-                sorted(&|_, m| m.residual_peak_rad.unwrap_or(f64::NAN) * deg),
-            ),
+            panel("residual swing (4 s after the end)", "deg", {
+                let mut s = sorted(&|_, m| m.residual_peak_rad.unwrap_or(f64::NAN) * deg);
+                // The floor no controller can go below if it ends within 2× the plan.
+                let mut floor: Vec<f64> =
+                    rows.iter().map(|r| r.least_residual_by_limit.unwrap_or(f64::NAN) * deg).collect();
+                floor.sort_by(f64::total_cmp);
+                s.push(crate::plot::Series {
+                    label: "least any law leaves by 2× the plan".into(),
+                    points: floor.iter().enumerate().map(|(i, y)| (i as f64 + 1.0, *y)).collect(),
+                    color: plotters::style::RGBColor(0, 150, 136),
+                });
+                s
+            }),
             panel("max swing", "deg", sorted(&|_, m| m.max_swing_rad * deg)),
             panel(
                 "completion",

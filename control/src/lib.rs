@@ -11,6 +11,7 @@
 
 #![deny(missing_docs)]
 
+pub mod bound;
 pub mod drc;
 pub mod error;
 pub mod estimator;

@@ -121,6 +121,10 @@ pub struct RandomRow {
     /// XORed into the case's sensor noise seed ([`Scenario::with_noise_seed`]; 0: the case
     /// as generated).
     pub noise_seed: u64,
+    /// The least residual (rad) any law on the path can leave if it ends by
+    /// [`COMPLETION_LIMIT`] × the plan ([`crate::bound::least_residual_of`]), whatever the
+    /// controller; `None` only if no law reaches the end by then.
+    pub least_residual_by_limit: Option<f64>,
 }
 
 /// Which of the study's properties a case keeps (true: kept).
@@ -174,6 +178,13 @@ impl RandomRow {
         }
     }
 
+    /// Whether some law on the path could keep both the completion limit and the residual
+    /// goal: false where [`RandomRow::least_residual_by_limit`] is above the goal, so that no
+    /// controller can (the two properties conflict on this case).
+    pub fn goal_reachable_in_time(&self) -> bool {
+        self.least_residual_by_limit.is_some_and(|b| b <= RESIDUAL_GOAL_RAD)
+    }
+
     /// Whether drc-plus's guard handed over to plain DRC's law in this run.
     pub fn fell_back(&self) -> bool {
         self.events.iter().any(|e| matches!(e, crate::plus::PlusEvent::FellBack { .. }))
@@ -208,5 +219,15 @@ pub fn random_row(seed: u64, replan_delay: Option<f64>, noise_seed: u64) -> Resu
     let off = simulate(sc, Controller::Off)?.metrics;
     let drc = simulate(sc, Controller::Drc)?.metrics;
     let run = crate::sim::simulate_with_progress(sc, Controller::DrcPlus, replan_delay, &mut |_, _| {})?;
-    Ok(RandomRow { off, drc, plus: run.metrics, events: run.plus_events, case, replan_delay, noise_seed })
+    let least_residual_by_limit = crate::bound::least_residual_of(sc, COMPLETION_LIMIT * sc.plan_end());
+    Ok(RandomRow {
+        off,
+        drc,
+        plus: run.metrics,
+        events: run.plus_events,
+        case,
+        replan_delay,
+        noise_seed,
+        least_residual_by_limit,
+    })
 }

@@ -121,7 +121,8 @@ const CASES: u64 = 12;
 /// The seeded family: every case keeps the hard properties; the goals only part of the
 /// family meets are counted, so that a regression shows. Measured on seeds 0–11:
 /// completion ≤ 2× and residual ≤ 0.3° in 11 (not seed 4: 0.47 s of plan on a 1.6 m cable,
-/// whose swing no law within 2.5× can cancel, handed to plain DRC: its own 2.17× and 3.3°).
+/// handed to plain DRC: its own 2.17× and 3.3°; by `craneswing_control::bound` no law on
+/// the path leaves 0.3° before 2.74× the plan, so no controller keeps both there).
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
     assert_family(None, 11);

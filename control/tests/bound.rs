@@ -1,0 +1,48 @@
+//! The least-residual bound (`craneswing_control::bound`) against the simulator: it comes
+//! from the linear pendulum alone, so no simulated run of any controller, on the nonlinear
+//! spherical plant with its sensor and inner loop, may leave less.
+
+use craneswing_control::bound::least_residual_of;
+use craneswing_control::random::random_case;
+use craneswing_control::sweep::{COMPLETION_LIMIT, RESIDUAL_GOAL_RAD};
+use craneswing_control::{simulate, Controller};
+
+/// Short random cases, where the bound is far from zero: two or three segments of a few
+/// centimetres under cables of 0.7–1.9 m.
+const SHORT_CASES: [u64; 6] = [2, 4, 59, 105, 210, 304];
+
+/// Every run of `off`, `drc` and `drc-plus` on the short cases leaves at least the bound at
+/// its own completion time (2 % allowed for the cable's nonlinearity). Where the plan alone
+/// runs, ending exactly on time, its law is the only one, so the bound is tight: within 5 %
+/// of `off`'s residual. Measured: `off` 1.002–1.009× the bound, `drc` 1.4–12×.
+#[test]
+fn no_simulated_run_leaves_less_than_the_bound() {
+    for seed in SHORT_CASES {
+        let sc = random_case(seed).scenario;
+        for c in [Controller::Off, Controller::Drc, Controller::DrcPlus] {
+            let m = simulate(&sc, c).unwrap().metrics;
+            let (tc, res) = (m.completion_s.unwrap(), m.residual_peak_rad.unwrap());
+            let bound = least_residual_of(&sc, tc).unwrap();
+            assert!(res >= 0.98 * bound, "seed {seed} {}: residual {res} below the bound {bound} at {tc} s", c.name());
+            if c == Controller::Off {
+                assert!(bound >= 0.95 * res, "seed {seed}: the bound {bound} is loose against the plan's {res}");
+            }
+        }
+    }
+}
+
+/// The cases of the family on which the completion limit and the residual goal conflict:
+/// seeds 4, 105 and 210 (0.47–0.64 s of plan under 1.2–1.9 m cables) need at least 2.74×,
+/// 2.30× and 2.35× the plan to leave 0.3°, by the bound; seed 59, which drc-plus also
+/// misses, does not (1.87×).
+#[test]
+fn the_bound_names_the_cases_where_no_law_meets_both_goals() {
+    for (seed, conflict) in [(4, true), (105, true), (210, true), (59, false), (2, false)] {
+        let sc = random_case(seed).scenario;
+        let bound = least_residual_of(&sc, COMPLETION_LIMIT * sc.plan_end()).unwrap();
+        assert_eq!(bound > RESIDUAL_GOAL_RAD, conflict, "seed {seed}: {}°", bound.to_degrees());
+    }
+    // And no law at all ends before the plan does.
+    let sc = random_case(4).scenario;
+    assert_eq!(least_residual_of(&sc, 0.99 * sc.plan_end()), None);
+}
