@@ -56,8 +56,12 @@ pub struct PlusConfig {
     pub law: Option<TimeLaw>,
     /// How the law is replanned from the estimated state while the plan runs.
     pub replan: Option<Replan>,
-    /// Deviations from the planned swing smaller than this (rad) are taken as estimation noise.
+    /// Deviations from the planned swing smaller than this (rad) are taken as estimation
+    /// noise while the law runs free ([`DEVIATION_DEADBAND_STDS`]).
     pub deadband: f64,
+    /// The same while DRC holds the law back: the deviation it answers is then real (an
+    /// obstacle, a model error), and all of it above the sensor's σ is acted on.
+    pub holding_deadband: f64,
     /// The safety net around the planned law; `None`: none.
     pub guard: Option<Guard>,
 }
@@ -100,6 +104,14 @@ pub struct Guard {
 /// Relative uncertainty of the swing frequency before anything is identified: ω ± 12 %,
 /// the cable length from 21 % short to 29 % long.
 pub const GUARD_PRIOR_UNCERTAINTY: f64 = 0.12;
+/// While the law runs free, DRC acts on the deviation from its predicted swing beyond this
+/// many sensor σ. The quantiser's error is not white: where the swing moves slowly (near its
+/// extremes) it stays near one value, up to q/2 per axis (1.7 σ), for many samples, so the
+/// estimate carries it too. With 1 σ DRC held the law back on it, and a law held back
+/// cancels out of phase: seed 221 of the random family (length 0.4 % off) left 0.45°; at
+/// 2 σ, 0.05°. Over seeds 0–399 on three noise draws, all five properties went from
+/// 357 / 342 / 355 to 364 / 353 / 364; 3 σ was worse (351 on the first draw).
+pub const DEVIATION_DEADBAND_STDS: f64 = 2.0;
 /// The guard allows this multiple of the uncertainty band.
 pub const GUARD_BAND_FACTOR: f64 = 1.5;
 /// The guard allows this many sensor σ on top of the band (the estimator's error).
@@ -750,7 +762,8 @@ impl DrcPlus {
             // While the reference waits for a law installed late to pass it, it does not move.
             let waiting = self.l_floor.is_some_and(|f| law.l_at(self.nu) < f);
             beta = if waiting { Vector2::zeros() } else { path.beta(self.l) * law.speed_at(self.nu) };
-            let theta_dev = shrink(theta - law.theta_at(self.nu), self.cfg.deadband);
+            let deadband = if holding { self.cfg.holding_deadband } else { self.cfg.deadband };
+            let theta_dev = shrink(theta - law.theta_at(self.nu), deadband);
             let nu_dot;
             (nu_dot, limited) = Self::delayed_rate(&self.cfg.drc, &mut self.tau_dot, 1.0, beta, theta_dev, dt);
             self.nu += nu_dot * dt;

@@ -159,6 +159,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         law: None,
         replan: None,
         deadband: 0.0,
+        holding_deadband: 0.0,
         guard: None,
     };
     if let (crate::path::PlannedPath::Polyline(p), true) = (&sc.path, sc.controller.plus_vertices) {
@@ -253,8 +254,10 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // is then 45° out of phase with the motion.
         let period = 2.0 * std::f64::consts::PI / wn;
         cfg.replan = Some(crate::plus::Replan { settings, after_delay: period / 8.0, tail });
-        // Deviations from the predicted swing within the sensor's own noise are not acted on.
-        cfg.deadband = meas_std;
+        // Deviations from the predicted swing within the sensor's own error are not acted on:
+        // up to 2 σ while the law runs free, σ while DRC holds it back for a real one.
+        cfg.deadband = crate::plus::DEVIATION_DEADBAND_STDS * meas_std;
+        cfg.holding_deadband = meas_std;
     }
     let est = crate::estimator::SwingEstimator::new(
         crate::estimator::EstimatorParams {

@@ -176,13 +176,15 @@ fn a_law_that_cannot_end_in_time_leaves_the_run_to_plain_drc_or_the_plan() {
 /// Seed 99 of the random family (9.8 s of plan, the cable believed 11 % long) swung 2.0°
 /// under drc-plus against plain DRC's 1.07° before this was so; since plain DRC's model
 /// reads the swing through the sensor, its estimate comes later and is no longer refused.
-/// Seed 253 (a 2.34 m cable believed 14 % long, 14.3 s of plan) is: at 2.0 s the law for
-/// 2.315 m would swing 2.65° against 2.56°. Measured: max 1.99° and residual 0.09° against
-/// DRC's 2.77° and 2.77°; with the adoption kept it swings 2.65° (0.95× DRC's). (Seeds 99
-/// and 253 are outside the seeds the planner's constants were tuned on.)
+/// Seed 253 was refused until the deviation's deadband went to 2 σ; its estimate now comes
+/// at 1.8 s, and its law is adopted and swings 0.70× DRC's. Seed 121 (a 1.02 m cable
+/// believed 6.8 % long, 11.5 s of plan, 4 segments) is refused: at 6.0 s the law for the new length
+/// would swing 3.31° against 2.46°. Measured: max 1.88° (0.71× DRC's 2.63°) and residual
+/// 0.09°; with the adoption kept it swings 3.27° (1.24×). (Seeds 99, 121 and 253 are
+/// outside the seeds the planner's constants were tuned on.)
 #[test]
 fn an_identification_whose_law_would_swing_more_than_plain_drc_is_not_adopted() {
-    let sc = craneswing_control::random::random_case(253).scenario;
+    let sc = craneswing_control::random::random_case(121).scenario;
     let plus = simulate(&sc, Controller::DrcPlus).unwrap();
     let refused: Vec<(f64, f64)> = plus
         .plus_events
@@ -353,4 +355,22 @@ fn plain_drcs_model_reads_the_swing_through_the_sensor() {
     let (err_sensed, err_ideal) = ((err_sensed / n).sqrt(), (err_ideal / n).sqrt());
     assert!(err_sensed < 0.06 && err_sensed < 0.5 * err_ideal, "sensed {err_sensed}, ideal {err_ideal}");
     assert!(above_sensed < above_ideal, "above by 2 %: sensed {above_sensed}, ideal {above_ideal}");
+}
+
+/// Regression: with the cable length known, the sensor alone (60 Hz, 1–3 frames late,
+/// 4 mrad steps, up to 2 mrad of noise) spoilt laws that leave 0.05° in the model. DRC
+/// acted on the quantiser's error beyond 1 σ, held the law back, and a law held back cancels
+/// out of phase: 0.16°, 0.17°, 0.10°, 0.67° and 0.12° on these five cases. With the deadband
+/// at 2 σ while the law runs free ([`craneswing_control::plus::DEVIATION_DEADBAND_STDS`]):
+/// 0.06°, 0.07°, 0.06°, 0.06°, 0.06°. Asserted: ≤ 0.1°, twice what a law may leave in the
+/// believed model.
+#[test]
+fn quantisation_error_does_not_hold_the_law_back() {
+    for seed in [117, 221, 318, 331, 376] {
+        let mut sc = craneswing_control::random::random_case(seed).scenario;
+        sc.controller.cable_length = None;
+        let m = simulate(&sc, Controller::DrcPlus).unwrap().metrics;
+        let res = m.residual_peak_rad.unwrap();
+        assert!(res <= 0.1f64.to_radians(), "seed {seed}: residual {:.3}°", res.to_degrees());
+    }
 }

@@ -190,9 +190,12 @@ fn first_contact(run: &Run) -> usize {
 
 /// DRC's obstacle stop survives the planned law: DRC acts on the deviation from the swing
 /// the law predicts, and a load held by a barrier deviates; the identifier stays out of it.
-/// Measured: the platform goes 21.6 mm further after contact (plain DRC 16.2 mm: the
+/// Measured: the platform goes 23.7 mm further after contact (plain DRC 16.2 mm: the
 /// deadband on the deviation lets the cable tilt a little more), then l holds within
-/// 0.0014 s, and it never pushes through.
+/// 0.0496 s, and it never pushes through. (With the deadband at 1 σ while the law runs
+/// free, before `plus::DEVIATION_DEADBAND_STDS`: 19.4 mm and 0.0008 s. l creeps at the
+/// barrier by a dwell step of 25 ms after a replan; at other barrier positions it did so
+/// before the change as well, up to 0.18 s: README, "Measured and left out".)
 #[test]
 fn drc_plus_stops_at_an_unexpected_obstacle() {
     let mut sc = Scenario::test1();
