@@ -382,6 +382,15 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
     std::fs::write(&p, csv).map_err(|e| io(&p, e))?;
     files.push(p);
     let deg = 180.0 / std::f64::consts::PI;
+    // One value per case, sorted: a distribution curve.
+    let distribution = |label: &str, mut v: Vec<f64>, color| {
+        v.sort_by(f64::total_cmp);
+        crate::plot::Series {
+            label: label.into(),
+            points: v.iter().enumerate().map(|(i, y)| (i as f64 + 1.0, *y)).collect(),
+            color,
+        }
+    };
     let sorted = |f: &dyn Fn(&RandomRow, &Metrics) -> f64| -> Vec<crate::plot::Series> {
         let pick = |c: Controller, r: &RandomRow| -> f64 {
             match c {
@@ -393,13 +402,7 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
         [Controller::Off, Controller::Drc, Controller::DrcPlus]
             .into_iter()
             .map(|c| {
-                let mut v: Vec<f64> = rows.iter().map(|r| pick(c, r)).collect();
-                v.sort_by(f64::total_cmp);
-                crate::plot::Series {
-                    label: c.name().into(),
-                    points: v.iter().enumerate().map(|(i, y)| (i as f64 + 1.0, *y)).collect(),
-                    color: crate::plot::controller_color(c),
-                }
+                distribution(c.name(), rows.iter().map(|r| pick(c, r)).collect(), crate::plot::controller_color(c))
             })
             .collect()
     };
@@ -417,14 +420,11 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
             panel("residual swing (4 s after the end)", "deg", {
                 let mut s = sorted(&|_, m| m.residual_peak_rad.unwrap_or(f64::NAN) * deg);
                 // The floor no controller can go below if it ends within 2× the plan.
-                let mut floor: Vec<f64> =
-                    rows.iter().map(|r| r.least_residual_by_limit.unwrap_or(f64::NAN) * deg).collect();
-                floor.sort_by(f64::total_cmp);
-                s.push(crate::plot::Series {
-                    label: "least any law leaves by 2× the plan".into(),
-                    points: floor.iter().enumerate().map(|(i, y)| (i as f64 + 1.0, *y)).collect(),
-                    color: plotters::style::RGBColor(0, 150, 136),
-                });
+                s.push(distribution(
+                    "least any law leaves by 2× the plan",
+                    rows.iter().map(|r| r.least_residual_by_limit.unwrap_or(f64::NAN) * deg).collect(),
+                    plotters::style::RGBColor(0, 150, 136),
+                ));
                 s
             }),
             panel("max swing", "deg", sorted(&|_, m| m.max_swing_rad * deg)),

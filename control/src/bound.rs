@@ -34,8 +34,8 @@ const PHASE_STEPS: usize = 720;
 /// Horizontal directions `n` scanned (over the whole circle: `lo_n`, `hi_n` need not be
 /// symmetric).
 const DIRECTION_STEPS: usize = 360;
-/// Samples of `β(l)` along the path for `lo_n`, `hi_n` (plus every polyline vertex's two
-/// sides).
+/// Samples of `β(l)` along the path for `lo_n`, `hi_n` (plus the middle of every polyline
+/// segment).
 const BETA_SAMPLES: usize = 4000;
 
 /// The least residual swing amplitude (rad) any law on `path` leaves once the reference has
@@ -119,7 +119,7 @@ pub fn least_residual_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f
     least_residual(&sc.path, sc.plant.cable_length, sc.plant.g, sc.plant.omega, (lim.ldot_min, lim.ldot_max), end_s)
 }
 
-/// `β(l)` along the path: a fine grid, plus both sides of every polyline vertex so that a
+/// `β(l)` along the path: a fine grid, plus the middle of every polyline segment so that a
 /// short segment is never stepped over.
 fn beta_samples(path: &PlannedPath) -> Vec<Vector2<f64>> {
     let end = path.end();

@@ -101,9 +101,6 @@ pub struct Guard {
     pub drc_peak: f64,
 }
 
-/// Relative uncertainty of the swing frequency before anything is identified: ω ± 12 %,
-/// the cable length from 21 % short to 29 % long.
-pub const GUARD_PRIOR_UNCERTAINTY: f64 = 0.12;
 /// While the law runs free, DRC acts on the deviation from its predicted swing beyond this
 /// many sensor σ. The quantiser's error is not white: where the swing moves slowly (near its
 /// extremes) it stays near one value, up to q/2 per axis (1.7 σ), for many samples, so the
@@ -112,6 +109,9 @@ pub const GUARD_PRIOR_UNCERTAINTY: f64 = 0.12;
 /// 2 σ, 0.05°. Over seeds 0–399 on three noise draws, all five properties went from
 /// 357 / 342 / 355 to 364 / 353 / 364; 3 σ was worse (351 on the first draw).
 pub const DEVIATION_DEADBAND_STDS: f64 = 2.0;
+/// Relative uncertainty of the swing frequency before anything is identified: ω ± 12 %,
+/// the cable length from 21 % short to 29 % long.
+pub const GUARD_PRIOR_UNCERTAINTY: f64 = 0.12;
 /// The guard allows this multiple of the uncertainty band.
 pub const GUARD_BAND_FACTOR: f64 = 1.5;
 /// The guard allows this many sensor σ on top of the band (the estimator's error).

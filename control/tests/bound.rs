@@ -7,8 +7,8 @@ use craneswing_control::random::random_case;
 use craneswing_control::sweep::{COMPLETION_LIMIT, RESIDUAL_GOAL_RAD};
 use craneswing_control::{simulate, Controller};
 
-/// Short random cases, where the bound is far from zero: two or three segments of a few
-/// centimetres under cables of 0.7–1.9 m.
+/// Random cases where the bound is far from zero: two segments each under cables of
+/// 0.69–2.87 m; five short moves (0.47–1.74 s of plan) and seed 304 (9.1 s).
 const SHORT_CASES: [u64; 6] = [2, 4, 59, 105, 210, 304];
 
 /// Every run of `off`, `drc` and `drc-plus` on the short cases leaves at least the bound at
