@@ -27,6 +27,7 @@ use crate::path::PlannedPath;
 use crate::shaper::Shaper;
 use crate::timelaw::{LawSettings, PeakTarget, PlanStart, TimeLaw};
 use nalgebra::{Matrix2, Vector2};
+use std::collections::VecDeque;
 
 /// Settings of the extensions.
 #[derive(Debug, Clone, PartialEq)]
@@ -148,6 +149,20 @@ pub const PARTIAL_HINGE_WEIGHTS: [f64; 4] = [0.0, 1.0, 10.0, 100.0];
 /// A replan handed out and not back this long after it was asked for (s) is given up (a
 /// stalled solver), and the law in force runs on. A simulated replan delay must be below it.
 pub const REPLAN_TIMEOUT_S: f64 = 1.0;
+/// A replan due because DRC has held the law back waits while the load is blocked: the
+/// law's clock ran at less than this mean rate over the last `after_delay` (an eighth of a
+/// period) *and* the swing stood still meanwhile ([`BLOCKED_SWING_STILL`]). The load is
+/// then against something (an obstacle), and a replan would plan a free swing from the
+/// held state: the new law dwells first, its clock runs on there where DRC cannot act, the
+/// prediction swings away from the held load, and the law creeps a dwell step on before DRC
+/// holds it again (test1's barrier: `l` 0.05 s on). A law whose mispredicted swing holds
+/// its clock still (random-285: DRC chatters the clock between a turn back and the dwell
+/// before it, for good) sees the load swing on, and is replanned as before.
+pub const BLOCKED_CLOCK_RATE: f64 = 0.25;
+/// The swing stood still if it stayed within this fraction of its tilt over the window. A
+/// free pendulum cannot: in an eighth of a period it moves at least (1 − cos 45°) θ₀ =
+/// 0.29 θ₀ (from rest at θ₀), and a swing within the sensor's noise of zero never passes.
+pub const BLOCKED_SWING_STILL: f64 = 0.1;
 
 impl Guard {
     /// The defaults for a sensor of noise σ `sensor_std` (rad) and a plan of `plan_s` s.
@@ -414,6 +429,10 @@ pub struct DrcPlus {
     plain: DrcConfig,
     /// The largest deviation from the prediction seen, as a fraction of what the guard allows.
     guard_peak: f64,
+    /// The law's clock and the swing over the last `after_delay`: (t, ν, θ) at each step,
+    /// oldest first, with the last one at or before the window's start kept
+    /// ([`Self::blocked`]).
+    clock_trail: VecDeque<(f64, f64, Vector2<f64>)>,
 }
 
 impl DrcPlus {
@@ -464,6 +483,7 @@ impl DrcPlus {
             uncertainty,
             plain,
             guard_peak: 0.0,
+            clock_trail: VecDeque::new(),
         };
         // A law that cannot end in time is not started: the run is plain DRC's, or the
         // plan's alone if the believed model predicts it a smaller residual. Nor is one
@@ -550,6 +570,8 @@ impl DrcPlus {
         if self.law.is_some() && !self.ended && self.started {
             self.owed += dt;
         }
+        // Held ticks are no sign of a blocked load: the window starts again after them.
+        self.clock_trail.clear();
         let l_end = path.end();
         self.tau_dot = if self.ended { 0.0 } else { self.sigma(self.l, l_end) };
         let tau = self.tau_end.map_or((t - self.t0) - self.l, |te| te + self.backoff);
@@ -602,6 +624,31 @@ impl DrcPlus {
     pub fn replan_due(&self, t: f64) -> bool {
         self.replannable()
             && (self.deviation_replan || self.cfg.replan.is_some_and(|r| self.behind(t) >= r.after_delay))
+    }
+
+    /// Whether the load is blocked: DRC has held the law's clock (nearly) still over the
+    /// whole last `after_delay` ([`BLOCKED_CLOCK_RATE`]), and the swing stood still at a
+    /// tilt meanwhile, which a free pendulum cannot ([`BLOCKED_SWING_STILL`]).
+    pub fn blocked(&self, t: f64) -> bool {
+        let (Some(r), Some(&(t_old, nu_old, _)), Some(&(_, _, theta))) =
+            (self.cfg.replan, self.clock_trail.front(), self.clock_trail.back())
+        else {
+            return false;
+        };
+        let span = t - t_old;
+        span >= r.after_delay
+            && self.nu - nu_old < BLOCKED_CLOCK_RATE * span
+            && self.clock_trail.iter().all(|(_, _, th)| (th - theta).norm() <= BLOCKED_SWING_STILL * theta.norm())
+    }
+
+    /// Record the clock and the swing `theta` at `t`, and forget what the window no longer
+    /// needs.
+    fn trail_clock(&mut self, t: f64, theta: Vector2<f64>) {
+        let Some(r) = self.cfg.replan else { return };
+        self.clock_trail.push_back((t, self.nu, theta));
+        while self.clock_trail.get(1).is_some_and(|&(t1, _, _)| t1 <= t - r.after_delay) {
+            self.clock_trail.pop_front();
+        }
     }
 
     /// The replan of the rest of the law at `t` from the estimated swing and platform state,
@@ -673,6 +720,7 @@ impl DrcPlus {
         self.deviation_replan = false;
         self.law = Some(law);
         self.nu = nu;
+        self.clock_trail.clear();
         // Owed time counts as held back, as after held ticks ([`Self::hold`]): `behind` is
         // `owed` now and comes down as it is made up.
         self.planned_at = t - nu - owed;
@@ -788,6 +836,7 @@ impl DrcPlus {
                 self.l = l_end;
                 self.ended = true;
             }
+            self.trail_clock(t, theta);
         } else if !self.ended {
             beta = path.beta(self.l);
             let sigma = self.sigma(self.l, l_end);
@@ -1136,7 +1185,7 @@ impl DrcPlusLoop {
             self.pending = None;
         }
         let busy = self.pending.is_some();
-        if !busy && self.identify(t, path).is_none() && self.controller.replan_due(t) {
+        if !busy && self.identify(t, path).is_none() && self.controller.replan_due(t) && !self.load_blocked(t) {
             self.held_at = t;
             if !self.controller.deviation_replan {
                 self.controller.held_at = t;
@@ -1147,6 +1196,12 @@ impl DrcPlusLoop {
         self.predict(dt, out.q_ref);
         self.note_fallback();
         out
+    }
+
+    /// Whether a replan DRC's hold asks for waits: the load is blocked
+    /// ([`DrcPlus::blocked`]). Never the guard's replan.
+    fn load_blocked(&self, t: f64) -> bool {
+        !self.controller.deviation_replan && self.controller.blocked(t)
     }
 
     /// One step without usable swing data: the reference holds its point on the path.

@@ -190,12 +190,11 @@ fn first_contact(run: &Run) -> usize {
 
 /// DRC's obstacle stop survives the planned law: DRC acts on the deviation from the swing
 /// the law predicts, and a load held by a barrier deviates; the identifier stays out of it.
-/// Measured: the platform goes 23.7 mm further after contact (plain DRC 16.2 mm: the
+/// Measured: the platform goes 19.5 mm further after contact (plain DRC 16.2 mm: the
 /// deadband on the deviation lets the cable tilt a little more), then l holds within
-/// 0.0496 s, and it never pushes through. (With the deadband at 1 σ while the law runs
-/// free, before `plus::DEVIATION_DEADBAND_STDS`: 19.4 mm and 0.0008 s. l creeps at the
-/// barrier by a dwell step of 25 ms after a replan; at other barrier positions it did so
-/// before the change as well, up to 0.18 s: README, "Measured and left out".)
+/// 0.4 ms, and it never pushes through. (Before replans waited while the load is blocked,
+/// `DrcPlus::blocked`: 23.7 mm and 0.0496 s, the creep of
+/// `a_replan_at_a_barrier_does_not_let_the_platform_creep_on`.)
 #[test]
 fn drc_plus_stops_at_an_unexpected_obstacle() {
     let mut sc = Scenario::test1();
@@ -213,6 +212,50 @@ fn drc_plus_stops_at_an_unexpected_obstacle() {
     assert!(run.metrics.completion_s.is_none());
     assert!(run.plus_events.iter().all(|e| !matches!(e, PlusEvent::Identified { .. })), "{:?}", run.plus_events);
     assert!(run.samples[i0 + 2000..].iter().all(|s| s.contact), "the load stays at the barrier");
+}
+
+/// Regression: a replan while the load was blocked planned a free swing from the held state.
+/// The new law dwelt first, where DRC cannot act, its prediction swung away from the held
+/// load, and when it moved on the deviation held it only part-way: `l` crept on by up to a
+/// dwell step (25 ms) per replan, about every 0.7 s. Along test1's second segment at 30 / 50
+/// / 60 / 75 / 85 % it wandered 0.016 / 0.001 / 0.049 / 0.050 / 0.002 s while blocked, and
+/// the platform went 28.9 / 32.2 / 28.6 / 23.7 / 16.9 mm past the contact. A replan now
+/// waits while DRC holds the clock still and the swing stands still (`DrcPlus::blocked`).
+/// Measured: `l` within 0.0000–0.0009 s; 24.6 / 30.0 / 24.4 / 19.5 / 10.5 mm (plain DRC
+/// 15.1–16.5 mm; the first replan, while the load still settles at the barrier, is let
+/// through).
+#[test]
+fn a_replan_at_a_barrier_does_not_let_the_platform_creep_on() {
+    for fraction in [0.3, 0.5, 0.6, 0.75, 0.85] {
+        let mut sc = Scenario::test1();
+        sc.add_obstacle(1, fraction).unwrap();
+        sc.duration = Some(12.0);
+        let run = simulate(&sc, Controller::DrcPlus).unwrap();
+        let normal = sc.barrier.as_ref().unwrap().normal;
+        let i0 = first_contact(&run);
+        let further = run.samples[i0..].iter().map(|s| s.q.dot(&normal)).fold(f64::MIN, f64::max)
+            - run.samples[i0].q.dot(&normal);
+        assert!(further < 0.035, "at {fraction}: the platform went {further} m further after contact");
+        let ls: Vec<f64> = run.samples[i0 + 2000..].iter().map(|s| s.l).collect();
+        let wander = ls.iter().fold(f64::MIN, |a, b| a.max(*b)) - ls.iter().fold(f64::MAX, |a, b| a.min(*b));
+        assert!(wander < 0.01, "at {fraction}: l wanders {wander} s while blocked");
+        assert!(run.samples[i0 + 2000..].iter().all(|s| s.contact), "at {fraction}: the load left the barrier");
+        assert!(run.metrics.completion_s.is_none(), "at {fraction}: pushed through");
+    }
+}
+
+/// A clock held still by a swing the law mispredicts is not a blocked load: the replan
+/// that frees it still comes. On random-285 (an 85 s plan with a 1.71 m cable) DRC chatters
+/// the law's clock between a turn back on the path and the dwell before it at 44.4 s, while
+/// the load swings on at 4–9 mrad; waiting on the clock alone kept `l` there for good.
+/// Measured: ends at 104.9 s (1.24× the plan), 0.16° residual.
+#[test]
+fn a_clock_a_mispredicted_swing_holds_still_is_replanned() {
+    let sc = craneswing_control::random::random_case(285).scenario;
+    let run = simulate(&sc, Controller::DrcPlus).unwrap();
+    let end = run.metrics.completion_s.expect("l held for good");
+    assert!(end < 1.5 * sc.plan_end(), "ends at {end} s for a {} s plan", sc.plan_end());
+    assert!(run.metrics.residual_peak_rad.unwrap() < 0.3f64.to_radians(), "{:?}", run.metrics);
 }
 
 /// RMS error, over every control step, of the estimator's current swing and of the held
