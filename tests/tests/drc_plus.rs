@@ -188,6 +188,17 @@ fn first_contact(run: &Run) -> usize {
     run.samples.iter().position(|s| s.contact).expect("the load reaches the obstacle")
 }
 
+/// Where a run meets a barrier: the first contact's sample, how far (m) the platform went on
+/// along `dir` after it, and how far (s) `l` wandered from 2 s after it to the end.
+fn stop_at_barrier(run: &Run, dir: Vector2<f64>) -> (usize, f64, f64) {
+    let i0 = first_contact(run);
+    let further =
+        run.samples[i0..].iter().map(|s| s.q.dot(&dir)).fold(f64::MIN, f64::max) - run.samples[i0].q.dot(&dir);
+    let ls = run.samples[i0 + 2000..].iter().map(|s| s.l);
+    let wander = ls.clone().fold(f64::MIN, f64::max) - ls.fold(f64::MAX, f64::min);
+    (i0, further, wander)
+}
+
 /// DRC's obstacle stop survives the planned law: DRC acts on the deviation from the swing
 /// the law predicts, and a load held by a barrier deviates; the identifier stays out of it.
 /// Measured: the platform goes 19.5 mm further after contact (plain DRC 16.2 mm: the
@@ -201,13 +212,8 @@ fn drc_plus_stops_at_an_unexpected_obstacle() {
     sc.add_obstacle(1, 0.75).unwrap();
     sc.duration = Some(12.0);
     let run = simulate(&sc, Controller::DrcPlus).unwrap();
-    let dir = Vector2::new(0.1655, 0.167).normalize();
-    let i0 = first_contact(&run);
-    let further =
-        run.samples[i0..].iter().map(|s| s.q.dot(&dir)).fold(f64::MIN, f64::max) - run.samples[i0].q.dot(&dir);
+    let (i0, further, wander) = stop_at_barrier(&run, Vector2::new(0.1655, 0.167).normalize());
     assert!(further < 0.025, "platform went {further} m further after contact");
-    let ls: Vec<f64> = run.samples[i0 + 2000..].iter().map(|s| s.l).collect();
-    let wander = ls.iter().fold(f64::MIN, |a, b| a.max(*b)) - ls.iter().fold(f64::MAX, |a, b| a.min(*b));
     assert!(wander < 0.01, "l wanders {wander} s while blocked");
     assert!(run.metrics.completion_s.is_none());
     assert!(run.plus_events.iter().all(|e| !matches!(e, PlusEvent::Identified { .. })), "{:?}", run.plus_events);
@@ -232,13 +238,8 @@ fn a_replan_at_a_barrier_does_not_let_the_platform_creep_on() {
         sc.add_obstacle(1, fraction).unwrap();
         sc.duration = Some(12.0);
         let run = simulate(&sc, Controller::DrcPlus).unwrap();
-        let normal = sc.barrier.as_ref().unwrap().normal;
-        let i0 = first_contact(&run);
-        let further = run.samples[i0..].iter().map(|s| s.q.dot(&normal)).fold(f64::MIN, f64::max)
-            - run.samples[i0].q.dot(&normal);
+        let (i0, further, wander) = stop_at_barrier(&run, sc.barrier.as_ref().unwrap().normal);
         assert!(further < 0.035, "at {fraction}: the platform went {further} m further after contact");
-        let ls: Vec<f64> = run.samples[i0 + 2000..].iter().map(|s| s.l).collect();
-        let wander = ls.iter().fold(f64::MIN, |a, b| a.max(*b)) - ls.iter().fold(f64::MAX, |a, b| a.min(*b));
         assert!(wander < 0.01, "at {fraction}: l wanders {wander} s while blocked");
         assert!(run.samples[i0 + 2000..].iter().all(|s| s.contact), "at {fraction}: the load left the barrier");
         assert!(run.metrics.completion_s.is_none(), "at {fraction}: pushed through");
