@@ -620,10 +620,12 @@ impl DrcPlus {
         (t - self.planned_at) - self.nu
     }
 
-    /// Whether the planned law is due for a replan at `t`: DRC has held it back too long.
+    /// Whether the planned law is due for a replan at `t`: the guard asks for one, or DRC
+    /// has held it back too long and not because the load is blocked ([`Self::blocked`]).
     pub fn replan_due(&self, t: f64) -> bool {
         self.replannable()
-            && (self.deviation_replan || self.cfg.replan.is_some_and(|r| self.behind(t) >= r.after_delay))
+            && (self.deviation_replan
+                || self.cfg.replan.is_some_and(|r| self.behind(t) >= r.after_delay && !self.blocked(t)))
     }
 
     /// Whether the load is blocked: DRC has held the law's clock (nearly) still over the
@@ -1185,7 +1187,7 @@ impl DrcPlusLoop {
             self.pending = None;
         }
         let busy = self.pending.is_some();
-        if !busy && self.identify(t, path).is_none() && self.controller.replan_due(t) && !self.load_blocked(t) {
+        if !busy && self.identify(t, path).is_none() && self.controller.replan_due(t) {
             self.held_at = t;
             if !self.controller.deviation_replan {
                 self.controller.held_at = t;
@@ -1196,12 +1198,6 @@ impl DrcPlusLoop {
         self.predict(dt, out.q_ref);
         self.note_fallback();
         out
-    }
-
-    /// Whether a replan DRC's hold asks for waits: the load is blocked
-    /// ([`DrcPlus::blocked`]). Never the guard's replan.
-    fn load_blocked(&self, t: f64) -> bool {
-        !self.controller.deviation_replan && self.controller.blocked(t)
     }
 
     /// One step without usable swing data: the reference holds its point on the path.
