@@ -163,6 +163,28 @@ pub const BLOCKED_CLOCK_RATE: f64 = 0.25;
 /// free pendulum cannot: in an eighth of a period it moves at least (1 − cos 45°) θ₀ =
 /// 0.29 θ₀ (from rest at θ₀), and a swing within the sensor's noise of zero never passes.
 pub const BLOCKED_SWING_STILL: f64 = 0.1;
+/// Replan when the estimated swing has drifted from the law's prediction by an oscillation of
+/// this amplitude (rad; 0.25°), fitted at the believed frequency over the last
+/// [`DRIFT_WINDOW_PERIODS`] ([`DrcPlus::drift`]). A law planned for a frequency a little off
+/// (an identification 1.4 % low, or none) cancels out of phase, and the swing it leaves grows
+/// with the time it still runs; DRC on the deviation does not take it out (it acts along the
+/// path only, and not inside its deadband). The fit is needed: under a 4 mrad quantiser the
+/// estimate of one instant, run on through the rest of the law in the model, predicted
+/// residuals of 0.1–0.76° along test1, which ends at 0.04°, and replanning whenever that
+/// passed 0.1° lost 30 of the 364 random cases that kept every property. The replan starts
+/// from the fitted swing too, and its law must not swing more than the law it replaces
+/// still predicts ([`DrcPlusLoop`]). Seeds 0–399, all five properties, noise seeds 0 / 1 /
+/// 2: 364 / 353 / 364 before, 368 / 359 / 367 so. On noise seed 0: 366 without the swing
+/// rule, but with the max swing above `off`'s or `drc`'s on six cases instead of four; 364
+/// from the instant's estimate; 357 with quick replans at 0.15°.
+pub const DRIFT_REPLAN: f64 = 0.25 * std::f64::consts::PI / 180.0;
+/// The drift's fit spans this many periods of the believed swing (and needs them full: a law
+/// is first checked this long after it was put in force).
+pub const DRIFT_WINDOW_PERIODS: f64 = 1.0;
+/// The deviation is sampled for the fit this often (s).
+pub const DRIFT_SAMPLE_S: f64 = 0.01;
+/// The drift is checked this often, in periods of the believed swing.
+pub const DRIFT_CHECK_PERIODS: f64 = 0.25;
 
 impl Guard {
     /// The defaults for a sensor of noise σ `sensor_std` (rad) and a plan of `plan_s` s.
@@ -433,6 +455,9 @@ pub struct DrcPlus {
     /// oldest first, with the last one at or before the window's start kept
     /// ([`Self::blocked`]).
     clock_trail: VecDeque<(f64, f64, Vector2<f64>)>,
+    /// The estimated swing's deviation from the law's prediction, (t, θ̂ − θ_law), sampled
+    /// every DRIFT_SAMPLE_S over the last DRIFT_WINDOW_PERIODS periods.
+    drift_trail: VecDeque<(f64, Vector2<f64>)>,
 }
 
 impl DrcPlus {
@@ -484,6 +509,7 @@ impl DrcPlus {
             plain,
             guard_peak: 0.0,
             clock_trail: VecDeque::new(),
+            drift_trail: VecDeque::new(),
         };
         // A law that cannot end in time is not started: the run is plain DRC's, or the
         // plan's alone if the believed model predicts it a smaller residual. Nor is one
@@ -643,6 +669,57 @@ impl DrcPlus {
             && self.clock_trail.iter().all(|(_, _, th)| (th - theta).norm() <= BLOCKED_SWING_STILL * theta.norm())
     }
 
+    /// Record the deviation `dev` of the swing from the law's prediction at `t` for
+    /// [`Self::drift`], every [`DRIFT_SAMPLE_S`], over its window.
+    fn trail_drift(&mut self, t: f64, dev: Vector2<f64>) {
+        let Some(r) = self.cfg.replan else { return };
+        if self.drift_trail.back().is_some_and(|&(t1, _)| t - t1 < DRIFT_SAMPLE_S - 1e-9) {
+            return;
+        }
+        let window = DRIFT_WINDOW_PERIODS * std::f64::consts::TAU / r.settings.wn();
+        self.drift_trail.push_back((t, dev));
+        while self.drift_trail.front().is_some_and(|&(t0, _)| t0 < t - window) {
+            self.drift_trail.pop_front();
+        }
+    }
+
+    /// How far the swing has drifted from the law's prediction: the amplitude (rad, both
+    /// axes) of an oscillation at the believed frequency, plus an offset per axis, fitted by
+    /// least squares to the deviation of the estimated swing from the prediction over the
+    /// last [`DRIFT_WINDOW_PERIODS`]. `None` until the window since the law was put in force
+    /// is full. The fit averages the estimate's error over a period (60–200 camera samples).
+    pub fn drift(&self, t: f64) -> Option<f64> {
+        self.drift_fit(t).map(|f| f.0)
+    }
+
+    /// [`Self::drift`], and the swing and its rate (rad, rad/s) the fit puts at `t`: the
+    /// law's prediction plus the fitted deviation, the estimate averaged over the window.
+    pub fn drift_fit(&self, t: f64) -> Option<(f64, Vector2<f64>, Vector2<f64>)> {
+        let r = self.cfg.replan?;
+        let w = r.settings.wn();
+        let window = DRIFT_WINDOW_PERIODS * std::f64::consts::TAU / w;
+        let &(t0, _) = self.drift_trail.front()?;
+        if t - t0 < 0.95 * window {
+            return None;
+        }
+        let mut m = nalgebra::Matrix3::<f64>::zeros();
+        let mut rhs = nalgebra::Matrix3x2::<f64>::zeros();
+        for &(ti, d) in &self.drift_trail {
+            let ph = w * (ti - t);
+            let x = nalgebra::Vector3::new(ph.cos(), ph.sin(), 1.0);
+            m += x * x.transpose();
+            rhs += x * d.transpose();
+        }
+        let fit = m.try_inverse()? * rhs;
+        let law = self.law.as_ref()?;
+        let h = law.dt();
+        let theta = law.theta_at(self.nu) + Vector2::new(fit[(0, 0)] + fit[(2, 0)], fit[(0, 1)] + fit[(2, 1)]);
+        let law_rate =
+            (law.theta_at(self.nu + h) - law.theta_at((self.nu - h).max(0.0))) / (self.nu + h - (self.nu - h).max(0.0));
+        let theta_dot = law_rate + w * Vector2::new(fit[(1, 0)], fit[(1, 1)]);
+        Some((fit.fixed_rows::<2>(0).norm(), theta, theta_dot))
+    }
+
     /// Record the clock and the swing `theta` at `t`, and forget what the window no longer
     /// needs.
     fn trail_clock(&mut self, t: f64, theta: Vector2<f64>) {
@@ -723,6 +800,7 @@ impl DrcPlus {
         self.law = Some(law);
         self.nu = nu;
         self.clock_trail.clear();
+        self.drift_trail.clear();
         // Owed time counts as held back, as after held ticks ([`Self::hold`]): `behind` is
         // `owed` now and comes down as it is made up.
         self.planned_at = t - nu - owed;
@@ -838,7 +916,9 @@ impl DrcPlus {
                 self.l = l_end;
                 self.ended = true;
             }
+            let dev = theta - law.theta_at(self.nu);
             self.trail_clock(t, theta);
+            self.trail_drift(t, dev);
         } else if !self.ended {
             beta = path.beta(self.l);
             let sigma = self.sigma(self.l, l_end);
@@ -903,6 +983,10 @@ pub struct DrcPlusLoop {
     adoption: Option<Adoption>,
     /// The peak target the last adoption calls for, until a law planned for it is installed.
     retarget: Option<Retarget>,
+    /// When the drift from the law's prediction was last checked (s).
+    checked_at: f64,
+    /// The drift ([`DrcPlus::drift`], rad) that asked for the replan being solved, if one did.
+    drifted: Option<f64>,
 }
 
 /// What an adoption of a new swing frequency changed, to undo it ([`DrcPlusLoop`]).
@@ -985,6 +1069,9 @@ pub enum PlusEvent {
         /// (rad): where both are large, the state had drifted out of the law's reach before
         /// the replan was due.
         left: f64,
+        /// The drift of the swing from the replaced law's prediction that asked for this
+        /// replan (rad, [`DrcPlus::drift`]), if that is what did ([`DRIFT_REPLAN`]).
+        drift: Option<f64>,
     },
 }
 
@@ -1010,6 +1097,8 @@ impl DrcPlusLoop {
             fallback_reported: false,
             adoption: None,
             retarget: None,
+            checked_at: f64::NEG_INFINITY,
+            drifted: None,
         }
     }
 
@@ -1033,10 +1122,14 @@ impl DrcPlusLoop {
     }
 
     fn replan(&mut self, t: f64, path: &PlannedPath, quick: bool) {
+        let swing = (self.estimator.theta(), self.estimator.theta_dot());
+        self.replan_from(t, path, quick, swing);
+    }
+
+    fn replan_from(&mut self, t: f64, path: &PlannedPath, quick: bool, swing: (Vector2<f64>, Vector2<f64>)) {
         if quick {
             self.adoption = None;
         }
-        let swing = (self.estimator.theta(), self.estimator.theta_dot());
         let Some(mut req) = self.controller.plan_request(t, path, swing, self.estimator.platform(), quick) else {
             return;
         };
@@ -1076,10 +1169,21 @@ impl DrcPlusLoop {
                 return;
             }
         }
+        // A replan the drift asked for must not raise the swing: its law may swing no more
+        // than the law in force still predicts (seed 229 on noise seed 1, allowed the swing
+        // seen so far as well, went from 0.47° to 1.17° against plain DRC's 0.48°).
+        if self.drifted.is_some() {
+            let old = self.controller.law.as_ref().map_or(0.0, |l| l.peak_from(self.controller.nu));
+            if law.peak_swing() > old {
+                self.drifted = None;
+                return;
+            }
+        }
         let (added_delay, residual) = (law.added_delay(), law.predicted_residual());
         self.controller.install(t, t_planned, law);
         if self.controller.fell_back().is_none() {
-            self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay, residual, left });
+            let drift = self.drifted.take();
+            self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay, residual, left, drift });
         }
         self.note_fallback();
     }
@@ -1163,6 +1267,7 @@ impl DrcPlusLoop {
         }
         // The new law's band: three standard deviations, with the bias floor.
         self.controller.set_uncertainty(3.0 * sigma / est.omega);
+        self.drifted = None;
         self.events.push(PlusEvent::Identified {
             t,
             omega: est.omega,
@@ -1192,12 +1297,32 @@ impl DrcPlusLoop {
             if !self.controller.deviation_replan {
                 self.controller.held_at = t;
             }
+            self.drifted = None;
             self.replan(t, path, true);
+        } else if !busy && self.drift_due(t) {
+            self.checked_at = t;
+            if let Some((d, theta, theta_dot)) = self.controller.drift_fit(t).filter(|f| f.0 > DRIFT_REPLAN) {
+                self.drifted = Some(d);
+                self.replan_from(t, path, false, (theta, theta_dot));
+            }
         }
         let out = self.controller.step(t, dt, self.estimator.theta(), path);
         self.predict(dt, out.q_ref);
         self.note_fallback();
         out
+    }
+
+    /// Whether the drift of the swing from the law's prediction is due for a check
+    /// ([`DRIFT_CHECK_PERIODS`]): a law runs, the load is not blocked, and DRC has not held
+    /// the law back far enough for a replan within the last period (an obstacle).
+    fn drift_due(&self, t: f64) -> bool {
+        let c = &self.controller;
+        let Some(r) = c.cfg.replan else { return false };
+        let period = std::f64::consts::TAU / r.settings.wn();
+        c.replannable()
+            && t - self.checked_at >= DRIFT_CHECK_PERIODS * period
+            && t - c.held_at >= period
+            && !c.blocked(t)
     }
 
     /// One step without usable swing data: the reference holds its point on the path.
@@ -1282,5 +1407,30 @@ mod tests {
         t += dt;
         c.step(t, dt, Vector2::new(0.1, 0.0), path);
         assert!((c.l - l0 - dt).abs() < 1e-12, "{} → {}", l0, c.l);
+    }
+
+    /// The drift's fit against an oscillation of known amplitude: 0.2° in all at the believed
+    /// frequency, split over the axes with a phase between them, on an offset per axis and
+    /// a ±1 mrad alternating error (the quantiser's order). Nothing until a period is full.
+    #[test]
+    fn the_drift_is_the_amplitude_of_the_deviation_at_the_swing_frequency() {
+        let sc = Scenario::test1();
+        let mut c = crate::sim::drc_plus_for(&sc, 0.0).unwrap().controller;
+        let w = c.cfg.replan.unwrap().settings.wn();
+        let amplitude = 0.2f64.to_radians();
+        let (ax, ay) = (0.6 * amplitude, 0.8 * amplitude);
+        let period = std::f64::consts::TAU / w;
+        let mut t = 0.0;
+        while t < 1.5 * period {
+            let err = if (t / DRIFT_SAMPLE_S).round() as i64 % 2 == 0 { 1e-3 } else { -1e-3 };
+            let dev = Vector2::new(ax * (w * t).cos() + 2e-3 + err, ay * (w * t + 1.0).sin() - 1e-3 - err);
+            c.trail_drift(t, dev);
+            if t < 0.9 * period {
+                assert!(c.drift(t).is_none(), "a fit before a period was seen, at {t} s");
+            }
+            t += 1e-3;
+        }
+        let fit = c.drift(t).unwrap();
+        assert!((fit - amplitude).abs() < 0.05 * amplitude, "{}° for 0.2°", fit.to_degrees());
     }
 }

@@ -260,6 +260,23 @@ fn a_clock_a_mispredicted_swing_holds_still_is_replanned() {
     assert!(end < 2.0 * sc.plan_end(), "ends at {end} s for a {} s plan", sc.plan_end());
 }
 
+/// Regression: a law planned for a frequency a little off cancels out of phase, and the swing
+/// it leaves grows with the time it still runs; DRC on the deviation did not take it out.
+/// random-287 (a 1.616 m cable believed 7.6 % long, identified 1.632 m at 3.2 s; a 7.9 s
+/// plan) left 0.33° and swung 3.65° against plain DRC's 3.42°. The law is now replanned once
+/// the swing's drift from its prediction passes 0.25° (at 6.0 s, 0.283°). Measured: 0.097°
+/// residual, max 3.32°.
+#[test]
+fn a_law_the_swing_drifts_away_from_is_replanned_before_it_ends() {
+    let sc = craneswing_control::random::random_case(287).scenario;
+    let (drc, run) = (m(&sc, Controller::Drc), simulate(&sc, Controller::DrcPlus).unwrap());
+    let residual = run.metrics.residual_peak_rad.unwrap();
+    assert!(residual <= 0.3f64.to_radians(), "{}° left", residual.to_degrees());
+    assert!(run.metrics.max_swing_rad <= drc.max_swing_rad, "{:?} vs {drc:?}", run.metrics);
+    let drift_replans = run.plus_events.iter().filter(|e| matches!(e, PlusEvent::Replanned { drift: Some(_), .. }));
+    assert!(drift_replans.count() > 0, "{:?}", run.plus_events);
+}
+
 /// RMS error, over every control step, of the estimator's current swing and of the held
 /// camera sample (60 Hz, one sample late, 4e-3 rad steps) on a moving platform.
 fn estimator_vs_held_sample(model_h: f64) -> (f64, f64) {
