@@ -714,8 +714,8 @@ impl DrcPlus {
         let law = self.law.as_ref()?;
         let h = law.dt();
         let theta = law.theta_at(self.nu) + Vector2::new(fit[(0, 0)] + fit[(2, 0)], fit[(0, 1)] + fit[(2, 1)]);
-        let law_rate =
-            (law.theta_at(self.nu + h) - law.theta_at((self.nu - h).max(0.0))) / (self.nu + h - (self.nu - h).max(0.0));
+        let (before, after) = ((self.nu - h).max(0.0), self.nu + h);
+        let law_rate = (law.theta_at(after) - law.theta_at(before)) / (after - before);
         let theta_dot = law_rate + w * Vector2::new(fit[(1, 0)], fit[(1, 1)]);
         Some((fit.fixed_rows::<2>(0).norm(), theta, theta_dot))
     }
@@ -1123,10 +1123,19 @@ impl DrcPlusLoop {
 
     fn replan(&mut self, t: f64, path: &PlannedPath, quick: bool) {
         let swing = (self.estimator.theta(), self.estimator.theta_dot());
-        self.replan_from(t, path, quick, swing);
+        self.replan_from(t, path, quick, swing, None);
     }
 
-    fn replan_from(&mut self, t: f64, path: &PlannedPath, quick: bool, swing: (Vector2<f64>, Vector2<f64>)) {
+    /// The replan from `swing` (θ, θ̇); `drift`: the drift that asked for it, if one did.
+    fn replan_from(
+        &mut self,
+        t: f64,
+        path: &PlannedPath,
+        quick: bool,
+        swing: (Vector2<f64>, Vector2<f64>),
+        drift: Option<f64>,
+    ) {
+        self.drifted = drift;
         if quick {
             self.adoption = None;
         }
@@ -1267,7 +1276,6 @@ impl DrcPlusLoop {
         }
         // The new law's band: three standard deviations, with the bias floor.
         self.controller.set_uncertainty(3.0 * sigma / est.omega);
-        self.drifted = None;
         self.events.push(PlusEvent::Identified {
             t,
             omega: est.omega,
@@ -1297,13 +1305,11 @@ impl DrcPlusLoop {
             if !self.controller.deviation_replan {
                 self.controller.held_at = t;
             }
-            self.drifted = None;
             self.replan(t, path, true);
         } else if !busy && self.drift_due(t) {
             self.checked_at = t;
             if let Some((d, theta, theta_dot)) = self.controller.drift_fit(t).filter(|f| f.0 > DRIFT_REPLAN) {
-                self.drifted = Some(d);
-                self.replan_from(t, path, false, (theta, theta_dot));
+                self.replan_from(t, path, false, (theta, theta_dot), Some(d));
             }
         }
         let out = self.controller.step(t, dt, self.estimator.theta(), path);
