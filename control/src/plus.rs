@@ -140,6 +140,22 @@ pub const QUANTISATION_BIAS: f64 = 0.01;
 /// the plan (`control/tests/runtime.rs`); 12 % (the prior band) made test1 with the length
 /// 10 % short end at 1.60×.
 pub const IDENTIFIED_BAND: f64 = 0.02;
+/// Until an identification is adopted, the law cancels at ω(1 ± this) instead of at ω
+/// alone ([`crate::timelaw::LawSettings::robustness`]), where that law still ends by the
+/// completion target: the belief may be 15 % off, and a law that cancels at ω alone leaves
+/// a swing that grows with the periods it runs out of phase (random-132, the length 13.8 %
+/// long and never identified on a 61 s move: 0.48° left, 0.19° with the band). After an
+/// adoption the band is the configured one (`plus_robustness`, 0 by default). The default
+/// of `[controller] plus_prior_robustness`.
+pub const PRIOR_ROBUSTNESS: f64 = 0.03;
+/// The band law is taken where it leaves less than the law for ω alone at the worst
+/// frequency within ω(1 ± this), the length ±12 % (compared over its own band only, the law
+/// for ω alone won on random-132, whose frequency is 6.7 % off).
+pub const PRIOR_BAND_CHECKED: f64 = 2.0 * PRIOR_ROBUSTNESS;
+/// ... and where, at the believed ω itself, it leaves no more than this in the model (rad):
+/// half the 0.3° goal, so that a belief that was right still meets the goal with room (the
+/// band law of random-7 leaves 0.53° at ω, the law for ω alone 0.08°).
+pub const PRIOR_BAND_RESIDUAL: f64 = 0.15 * std::f64::consts::PI / 180.0;
 /// Where no law that cancels ends by the cap, the one that leaves least ends by this many
 /// times the plan, or when plain DRC would end if later ([`crate::timelaw::TimeLaw::plan_by`]).
 pub const PARTIAL_END: f64 = 2.0;
@@ -364,6 +380,9 @@ pub struct Identify {
     /// Recompute the gains from this damping ratio (eq. 17) for the new length; `None`
     /// keeps explicit or LQR gains.
     pub xi: Option<f64>,
+    /// The band the laws cancel over after an adoption (the configured one): the prior's
+    /// ([`PRIOR_ROBUSTNESS`]) is for a belief not yet identified.
+    pub robustness: f64,
 }
 
 /// How well a window of data determines ω: the RMS of the swing the fitted model explains
@@ -1260,9 +1279,11 @@ impl DrcPlusLoop {
             adopted: h,
         });
         let gains = cfg.xi.map_or(drc.gains, |xi| DrcConfig::from_damping(xi, h, settings.g, drc.lambda).gains);
+        let robustness = cfg.robustness;
         self.follow_cable_length(h, gains);
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
+            r.settings.robustness = robustness;
             // The peak target is what plain DRC or the plan alone would swing: in the new model,
             // at its least over the frequencies within IDENTIFIED_BAND of the new one. The
             // replan computes it ([`Retarget`]).

@@ -80,6 +80,9 @@ pub struct ControllerParams {
     pub plus_completion_target: Option<f64>,
     /// Planned law: relative frequency band to cancel over (0: at ω only).
     pub plus_robustness: f64,
+    /// Planned law: the band to cancel over until an identification is adopted, where that
+    /// law still ends by the completion target (`plus::PRIOR_ROBUSTNESS`; 0: none).
+    pub plus_prior_robustness: f64,
     /// Planned law: identify the swing frequency online and replan when it differs.
     pub plus_identify: bool,
 }
@@ -170,6 +173,7 @@ impl Scenario {
                 plus_approach_speed: 0.01,
                 plus_completion_target: Some(1.4),
                 plus_robustness: 0.0,
+                plus_prior_robustness: crate::plus::PRIOR_ROBUSTNESS,
                 plus_identify: true,
             },
             barrier: None,
@@ -433,6 +437,9 @@ impl Scenario {
         if !(0.0..0.5).contains(&c.plus_robustness) {
             return Err(invalid("controller.plus_robustness", "must be in [0, 0.5)"));
         }
+        if !(0.0..0.5).contains(&c.plus_prior_robustness) {
+            return Err(invalid("controller.plus_prior_robustness", "must be in [0, 0.5)"));
+        }
         let cfg = crate::drc::DrcConfig {
             gains: c.gains.unwrap_or_else(Matrix2::identity),
             lambda: c.lambda,
@@ -649,6 +656,7 @@ struct ControllerFile {
     plus_vertex_dwell: Option<f64>,
     plus_approach_speed: Option<f64>,
     plus_robustness: Option<f64>,
+    plus_prior_robustness: Option<f64>,
     plus_identify: Option<bool>,
     plus_completion_target: Option<f64>,
 }
@@ -870,6 +878,7 @@ impl ScenarioFile {
         sc.controller.plus_vertex_dwell = c.plus_vertex_dwell.or(sc.controller.plus_vertex_dwell);
         set(&mut sc.controller.plus_approach_speed, c.plus_approach_speed);
         set(&mut sc.controller.plus_robustness, c.plus_robustness);
+        set(&mut sc.controller.plus_prior_robustness, c.plus_prior_robustness);
         // 0 switches the target off.
         if let Some(v) = c.plus_completion_target {
             sc.controller.plus_completion_target = (v > 0.0).then_some(v);
@@ -998,6 +1007,10 @@ mod tests {
             ),
             ("[path]\nkind = \"test1\"\n[controller]\nplus_approach_speed = 0\n", "controller.plus_approach_speed"),
             ("[path]\nkind = \"test1\"\n[controller]\nplus_robustness = 0.6\n", "controller.plus_robustness"),
+            (
+                "[path]\nkind = \"test1\"\n[controller]\nplus_prior_robustness = -0.1\n",
+                "controller.plus_prior_robustness",
+            ),
             ("[path]\nkind = \"test1\"\n[controller]\nplus_swing_weight = -1\n", "controller.plus_swing_weight"),
             ("[path]\nkind = \"test1\"\n[controller]\nplus_vertex_dwell = 20\n", "controller.plus_vertex_dwell"),
         ];

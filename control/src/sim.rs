@@ -220,7 +220,28 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // The safety net: the law records the band a frequency error may take its swing to.
         let mut guard = crate::plus::Guard::new(meas_std, sc.path.end());
         let start = crate::timelaw::PlanStart::at_rest(&sc.path);
+        // Until identification, the law cancels over the prior's band where it still ends by
+        // the completion target, leaves little at ω itself, and leaves less than the law for
+        // ω alone over twice that band (`plus_prior_robustness`, `plus::PRIOR_BAND_CHECKED`,
+        // `plus::PRIOR_BAND_RESIDUAL`).
         let law = crate::timelaw::TimeLaw::plan(&sc.path, &settings, sc.dt, tail);
+        let robust =
+            crate::timelaw::LawSettings { robustness: settings.robustness.max(c.plus_prior_robustness), ..settings };
+        let (settings, law) = if robust.robustness > settings.robustness {
+            let robust_law = crate::timelaw::TimeLaw::plan(&sc.path, &robust, sc.dt, tail);
+            let left =
+                |l: &crate::timelaw::TimeLaw| l.band_residual(&sc.path, &settings, crate::plus::PRIOR_BAND_CHECKED);
+            if robust_law.duration() <= settings.deadline.unwrap_or(f64::INFINITY)
+                && robust_law.predicted_residual() <= crate::plus::PRIOR_BAND_RESIDUAL
+                && left(&robust_law) < left(&law)
+            {
+                (robust, robust_law)
+            } else {
+                (settings, law)
+            }
+        } else {
+            (settings, law)
+        };
         let mut law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
         guard.drc_peak = with_drc.max_swing;
         if law.duration() > guard.completion_cap || law.peak_swing() > guard.drc_peak {
@@ -286,6 +307,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             sensor_std: meas_std,
             min_excitation: crate::plus::MIN_EXCITATION,
             xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),
+            robustness: sc.controller.plus_robustness,
         };
         let window = id.window;
         (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, window).with_sensor_std(meas_std))

@@ -466,6 +466,21 @@ impl TimeLaw {
         Some(best)
     }
 
+    /// The largest residual (rad) this law, planned from rest, leaves in the model of `s`
+    /// with the swing frequency anywhere in ω(1 ± rel) (at [`BAND_CHECK_POINTS`]): what a
+    /// law that cancels over a band is compared by with one that cancels at ω alone.
+    pub fn band_residual(&self, path: &PlannedPath, s: &LawSettings, rel: f64) -> f64 {
+        let start = PlanStart::at_rest(path);
+        let k_end = self.l.len() - 1;
+        BAND_CHECK_POINTS
+            .iter()
+            .map(|&u| {
+                let theta = self.predict(path, &s.faster(1.0 + u * rel), &start, 0.0, self.theta.len());
+                theta.get(k_end..).unwrap_or(&[]).iter().map(|t| t.norm()).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// Whether this law, planned from rest, swings no more on the way and leaves no more
     /// residual than both the plan alone and plain DRC at each frequency of `band`
     /// ([`BandOutcomes`]): so that a cable off by as much as the band allows does not make
@@ -1490,7 +1505,13 @@ mod tests {
             let plus = crate::sim::drc_plus_for(&sc, sc.start_time).unwrap();
             let predicted = plus.controller.law().map(|l| l.predicted_residual()).unwrap();
             assert!(slow - predicted < 0.02f64.to_radians(), "seed {seed}: {:.3}°", slow.to_degrees());
-            assert!(half > 3.0 * slow, "seed {seed}: {:.3}° at half speed", half.to_degrees());
+            assert!(
+                half > 3.0 * slow,
+                "seed {seed}: {:.3}° at half speed, {:.3}° slow, {:.3}° predicted",
+                half.to_degrees(),
+                slow.to_degrees(),
+                predicted.to_degrees()
+            );
         }
     }
 

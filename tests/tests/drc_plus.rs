@@ -277,6 +277,22 @@ fn a_law_the_swing_drifts_away_from_is_replanned_before_it_ends() {
     assert!(drift_replans.count() > 0, "{:?}", run.plus_events);
 }
 
+/// Regression: until an identification, the law cancelled at the believed frequency alone,
+/// and out of phase it leaves a swing that grows with the periods it runs. random-113 (a
+/// 2.68 m cable believed 5.3 % short, a 7.9 s plan, identified only at 7.2 s) left 0.37°.
+/// The law before identification now cancels over ω(1 ± 3 %) where it still ends by the
+/// completion target (`plus::PRIOR_ROBUSTNESS`). Measured: 0.069° residual, max 1.59°
+/// against plain DRC's 2.34°, 10.7 s.
+#[test]
+fn the_law_before_identification_cancels_over_the_prior_band() {
+    let sc = craneswing_control::random::random_case(113).scenario;
+    let (drc, run) = (m(&sc, Controller::Drc), simulate(&sc, Controller::DrcPlus).unwrap());
+    let residual = run.metrics.residual_peak_rad.unwrap();
+    assert!(residual <= 0.3f64.to_radians(), "{}° left", residual.to_degrees());
+    assert!(run.metrics.max_swing_rad <= drc.max_swing_rad, "{:?} vs {drc:?}", run.metrics);
+    assert!(run.metrics.completion_s.unwrap() <= 2.0 * sc.plan_end(), "{:?}", run.metrics);
+}
+
 /// RMS error, over every control step, of the estimator's current swing and of the held
 /// camera sample (60 Hz, one sample late, 4e-3 rad steps) on a moving platform.
 fn estimator_vs_held_sample(model_h: f64) -> (f64, f64) {
