@@ -268,11 +268,7 @@ fn a_clock_a_mispredicted_swing_holds_still_is_replanned() {
 /// residual, max 3.32°.
 #[test]
 fn a_law_the_swing_drifts_away_from_is_replanned_before_it_ends() {
-    let sc = craneswing_control::random::random_case(287).scenario;
-    let (drc, run) = (m(&sc, Controller::Drc), simulate(&sc, Controller::DrcPlus).unwrap());
-    let residual = run.metrics.residual_peak_rad.unwrap();
-    assert!(residual <= 0.3f64.to_radians(), "{}° left", residual.to_degrees());
-    assert!(run.metrics.max_swing_rad <= drc.max_swing_rad, "{:?} vs {drc:?}", run.metrics);
+    let run = meets_the_goal_below_plain_drc(287);
     let drift_replans = run.plus_events.iter().filter(|e| matches!(e, PlusEvent::Replanned { drift: Some(_), .. }));
     assert!(drift_replans.count() > 0, "{:?}", run.plus_events);
 }
@@ -285,12 +281,20 @@ fn a_law_the_swing_drifts_away_from_is_replanned_before_it_ends() {
 /// against plain DRC's 2.34°, 10.7 s.
 #[test]
 fn the_law_before_identification_cancels_over_the_prior_band() {
-    let sc = craneswing_control::random::random_case(113).scenario;
+    let run = meets_the_goal_below_plain_drc(113);
+    let plan = craneswing_control::random::random_case(113).scenario.plan_end();
+    assert!(run.metrics.completion_s.unwrap() <= 2.0 * plan, "{:?}", run.metrics);
+}
+
+/// drc-plus on the random family's case `seed`, asserted to leave ≤ 0.3° and to swing no more
+/// than plain DRC.
+fn meets_the_goal_below_plain_drc(seed: u64) -> Run {
+    let sc = craneswing_control::random::random_case(seed).scenario;
     let (drc, run) = (m(&sc, Controller::Drc), simulate(&sc, Controller::DrcPlus).unwrap());
     let residual = run.metrics.residual_peak_rad.unwrap();
-    assert!(residual <= 0.3f64.to_radians(), "{}° left", residual.to_degrees());
-    assert!(run.metrics.max_swing_rad <= drc.max_swing_rad, "{:?} vs {drc:?}", run.metrics);
-    assert!(run.metrics.completion_s.unwrap() <= 2.0 * sc.plan_end(), "{:?}", run.metrics);
+    assert!(residual <= 0.3f64.to_radians(), "random-{seed}: {}° left", residual.to_degrees());
+    assert!(run.metrics.max_swing_rad <= drc.max_swing_rad, "random-{seed}: {:?} vs {drc:?}", run.metrics);
+    run
 }
 
 /// RMS error, over every control step, of the estimator's current swing and of the held
