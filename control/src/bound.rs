@@ -25,7 +25,8 @@
 //! `no_simulated_run_leaves_less_than_the_bound` measures both against the simulator.
 
 use crate::path::PlannedPath;
-use nalgebra::Vector2;
+use nalgebra::{Matrix2, Vector2};
+use std::f64::consts::FRAC_PI_2;
 
 /// Time cells on `[0, T]` over which the bang-bang programme is solved.
 const TIME_CELLS: usize = 4000;
@@ -37,6 +38,22 @@ const DIRECTION_STEPS: usize = 360;
 /// Samples of `β(l)` along the path for `lo_n`, `hi_n` (plus the middle of every polyline
 /// segment).
 const BETA_SAMPLES: usize = 4000;
+/// Time cells of [`least_residual_in_order`]'s coarse search (the scan and the climb) and
+/// of its fine one (the best `A` found), for ends within `ORDERED_MAX_PERIODS` swing
+/// periods of the start (beyond, the bound in order is 0).
+const ORDERED_COARSE_STEPS: usize = 600;
+const ORDERED_FINE_STEPS: usize = 8000;
+const ORDERED_MAX_PERIODS: f64 = 6.0;
+/// Its scan: directions `n` over half the circle (besides every polyline segment's
+/// normal), phases over the whole, and the second singular value relative to the first.
+const ORDERED_DIRECTIONS: usize = 12;
+const ORDERED_PHASES: usize = 24;
+const ORDERED_SECOND_RANK: [f64; 3] = [0.0, 1.0, -1.0];
+/// The supergradient climb: from this many of the scan's best, this many steps of this
+/// size (nuclear norm, shrinking as 1/√step).
+const ORDERED_STARTS: usize = 3;
+const ORDERED_ASCENT_STEPS: usize = 40;
+const ORDERED_ASCENT_STEP: f64 = 0.3;
 
 /// The least residual swing amplitude (rad) any law on `path` leaves once the reference has
 /// reached the end by `end_s` (s after the motion start) and stays there, with the platform
@@ -113,10 +130,233 @@ pub fn least_residual(
     Some(lag * best / cable_length)
 }
 
-/// [`least_residual`] for a scenario's path, true cable, inner loop and DRC rate limits.
+/// The larger of [`least_residual`] and [`least_residual_in_order`] for a scenario's path,
+/// true cable, inner loop and DRC rate limits: both bound every law, so their maximum does.
 pub fn least_residual_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f64> {
     let lim = &sc.controller.limits;
-    least_residual(&sc.path, sc.plant.cable_length, sc.plant.g, sc.plant.omega, (lim.ldot_min, lim.ldot_max), end_s)
+    let args = (&sc.path, sc.plant.cable_length, sc.plant.g, sc.plant.omega, (lim.ldot_min, lim.ldot_max), end_s);
+    let relaxed = least_residual(args.0, args.1, args.2, args.3, args.4, args.5)?;
+    Some(least_residual_in_order(args.0, args.1, args.2, args.3, args.4, args.5).map_or(relaxed, |o| o.max(relaxed)))
+}
+
+/// [`least_residual`] with the path taken in order: the reference is at `r(l(t))`, one
+/// point of the path at a time, so what it has not reached yet it cannot move along, and
+/// each segment's motion must cancel within the time the law spends on it.
+///
+/// Why: [`least_residual`] lets `u` take any value in `[lo_n, hi_n]` at any instant, as if
+/// the reference could move along the last segment before the first, and it bounds one
+/// direction `n` at a time, each of which a law may cancel on its own. On a short move of
+/// two segments at an angle under a long cable that gives 0 where no law comes near: each
+/// segment's motion cancels only if it spans about half a period, one after the other
+/// (random-191: 2.6× the plan for a forward law).
+///
+/// The argument. With `P = Re U`, `Q = Im U` (`U = ∫ ṙ e^{−iωt} dt ∈ ℂ²`), the residual's
+/// largest swing is `|H|/h` times `max_n |n·U|`, the largest singular value of the real
+/// 2×2 matrix `M = [P Q]`. For every `A` of nuclear norm (sum of singular values) ≤ 1,
+/// `σ_max(M) ≥ tr(AᵀM) = ∫ W(t)·dr(t)`, `W = A₁ cos ωt − A₂ sin ωt`: linear in the law,
+/// so its least over all laws is a shortest path. Time is cut in cells, `l` on a grid of
+/// `dl ≥ l̇_max dt`: every law, rounded to the nearest grid point at the cells' ends, steps
+/// at most `⌈l̇_max dt/dl⌉` forward and `⌈|l̇_min| dt/dl⌉` back per cell, so it is one of
+/// the paths searched, and its sum differs from its integral by at most a slack (the
+/// rounding, and `W`'s change over a cell; `OrderGrid::least`) that is taken off. Any `A`
+/// gives a bound; the search climbs the (concave) least over laws by projected
+/// supergradient steps from the best of a scan, on a coarse grid, and takes the best `A`
+/// again on a fine one. Over all `A` this is the least `σ_max` over the convex hull of the
+/// laws' `M`, so a set of laws that only cancel between them is not ruled out.
+///
+/// `None` where no law within those rates reaches the end by `end_s`; 0 (the trivial bound)
+/// where `end_s` spans more than `ORDERED_MAX_PERIODS` periods: there every segment has
+/// time to cancel on its own, and the grid would be too coarse for the slack to leave
+/// anything.
+pub fn least_residual_in_order(
+    path: &PlannedPath,
+    cable_length: f64,
+    g: f64,
+    loop_omega: f64,
+    ldot: (f64, f64),
+    end_s: f64,
+) -> Option<f64> {
+    let w = (g / cable_length).sqrt();
+    if !(end_s.is_finite() && end_s > 0.0 && w.is_finite() && ldot.1 > 0.0) || path.end() > ldot.1 * end_s {
+        return None;
+    }
+    if end_s * w / std::f64::consts::TAU > ORDERED_MAX_PERIODS {
+        return Some(0.0);
+    }
+    let betas = beta_samples(path);
+    let beta_max = betas.iter().map(|b| b.norm()).fold(0.0, f64::max);
+    // How far the reference travels over the path once (m): on a polyline, its length.
+    let length = match path {
+        PlannedPath::Polyline(p) => p.points().windows(2).map(|s| (s[1] - s[0]).norm()).sum(),
+        PlannedPath::FigureEight(_) => beta_max * path.end(),
+    };
+    let coarse = OrderGrid::new(path, ldot, end_s, ORDERED_COARSE_STEPS, w, beta_max, length)?;
+    let fine = OrderGrid::new(path, ldot, end_s, ORDERED_FINE_STEPS, w, beta_max, length)?;
+    // The scan: rank one (`n` along a direction or a segment's normal, any phase), and the
+    // two ranks at equal weight (both axes at once, at any relative phase).
+    let mut angles: Vec<f64> =
+        (0..ORDERED_DIRECTIONS).map(|j| std::f64::consts::PI * j as f64 / ORDERED_DIRECTIONS as f64).collect();
+    if let PlannedPath::Polyline(p) = path {
+        angles.extend(p.points().windows(2).map(|s| (s[1] - s[0]).y.atan2((s[1] - s[0]).x) + FRAC_PI_2));
+    }
+    let rot = |a: f64| Matrix2::new(a.cos(), -a.sin(), a.sin(), a.cos());
+    let mut scan: Vec<(f64, Matrix2<f64>)> = Vec::new();
+    for &a in &angles {
+        for k in 0..ORDERED_PHASES {
+            let b = std::f64::consts::TAU * k as f64 / ORDERED_PHASES as f64;
+            for second in ORDERED_SECOND_RANK {
+                let d = Matrix2::new(1.0, 0.0, 0.0, second) / (1.0 + second.abs());
+                let m = rot(a) * d * rot(b);
+                scan.push((coarse.least(&m).0, m));
+            }
+        }
+    }
+    let mut best = scan.iter().map(|s| s.0).fold(0.0, f64::max);
+    scan.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let mut top = scan[0].1;
+    for &(_, start) in scan.iter().take(ORDERED_STARTS) {
+        let (mut a, mut a_best, mut v_best) = (start, start, f64::NEG_INFINITY);
+        for i in 0..ORDERED_ASCENT_STEPS {
+            let (v, m) = coarse.least(&a);
+            if v > v_best {
+                (a_best, v_best) = (a, v);
+            }
+            let norm = m.norm();
+            if norm <= 0.0 {
+                break;
+            }
+            a = onto_nuclear_ball(a + m * (ORDERED_ASCENT_STEP / ((i + 1) as f64).sqrt() / norm));
+        }
+        if v_best > best {
+            (best, top) = (v_best, a_best);
+        }
+    }
+    best = best.max(fine.least(&top).0);
+    let lag = loop_omega * loop_omega / (loop_omega * loop_omega + w * w);
+    Some(lag * best.max(0.0) / cable_length)
+}
+
+/// The nearest matrix of nuclear norm ≤ 1: its singular values projected onto
+/// `{s ≥ 0, s₁ + s₂ ≤ 1}`.
+fn onto_nuclear_ball(a: Matrix2<f64>) -> Matrix2<f64> {
+    let svd = a.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else { return a };
+    let s = svd.singular_values;
+    let (s1, s2) = if s[0] + s[1] <= 1.0 {
+        (s[0], s[1])
+    } else {
+        // Shift both down by the same amount until they sum to 1, none below 0.
+        let shift = (s[0] + s[1] - 1.0) / 2.0;
+        if s[1] - shift >= 0.0 {
+            (s[0] - shift, s[1] - shift)
+        } else {
+            (1.0_f64.min(s[0]), 0.0)
+        }
+    };
+    u * Matrix2::new(s1, 0.0, 0.0, s2) * v_t
+}
+
+/// The time and path grids of [`least_residual_in_order`], with the path's points on them.
+struct OrderGrid {
+    /// Time cells on `[0, end_s]` and their length (s).
+    steps: usize,
+    dt: f64,
+    /// `r` at the path grid's points (spacing `dl`, s of path parameter) over `[0, L]`.
+    points: Vec<Vector2<f64>>,
+    dl: f64,
+    /// Most cells a rounded law steps forward and back in one time cell.
+    forward: usize,
+    back: usize,
+    /// ω (rad/s), `max |β|` (m/s), and the most length (m) of path a law travels: the path's
+    /// own where laws only go forward, `max |β| · max(l̇_max, |l̇_min|) end_s` where they may
+    /// go back.
+    w: f64,
+    beta_max: f64,
+    travel: f64,
+}
+
+impl OrderGrid {
+    fn new(
+        path: &PlannedPath,
+        (lo, hi): (f64, f64),
+        end_s: f64,
+        steps: usize,
+        w: f64,
+        beta_max: f64,
+        length: f64,
+    ) -> Option<Self> {
+        let dt = end_s / steps as f64;
+        let end = path.end();
+        // dl ≥ hi·dt: a whole number of cells, as many as fit.
+        let cells = ((end / (hi * dt)).floor() as usize).max(1);
+        let dl = end / cells as f64;
+        let forward = (hi * dt / dl - 1e-12).ceil().max(1.0) as usize;
+        let back = if lo < 0.0 { (-lo * dt / dl - 1e-12).ceil().max(1.0) as usize } else { 0 };
+        let travel = if lo < 0.0 { beta_max * hi.max(-lo) * end_s } else { length };
+        let points = (0..=cells).map(|j| path.position(j as f64 * dl)).collect();
+        (cells <= forward * steps).then_some(Self { steps, dt, points, dl, forward, back, w, beta_max, travel })
+    }
+
+    /// The least over the grid's paths (from the path's start at step 0 to its end at the
+    /// last step) of `Σ_k W_k·(r_{k+1} − r_k)`, `W_k = A₁ cos ωt_k − A₂ sin ωt_k` at the
+    /// middle of time cell `k`, less the slack; and that path's `M = [P Q]`, the direction
+    /// in which the least rises fastest with `A`. The slack, for a law `l(t)` and its
+    /// rounding (`|r(l(t_k)) − R_k| ≤ max|β| dl/2`, exact at both ends):
+    /// - `∫ W·dr` over cell `k` is `W_k·Δr_k` to within `|W(t) − W_k| ≤ σ_max(A) ω dt/2`
+    ///   times the length travelled in the cell, at most `travel` over all cells;
+    /// - summed by parts, `Σ W_k·Δr_k − Σ W_k·ΔR_k` is at most `max|β| dl/2 · Σ|W_k − W_{k−1}|`.
+    fn least(&self, a: &Matrix2<f64>) -> (f64, Matrix2<f64>) {
+        let m = self.points.len() - 1;
+        let weight = |k: usize| {
+            let t = (k as f64 + 0.5) * self.dt;
+            (a.column(0) * (self.w * t).cos() - a.column(1) * (self.w * t).sin(), t)
+        };
+        let mut cost = vec![f64::INFINITY; m + 1];
+        let mut moment = vec![Matrix2::zeros(); m + 1];
+        let (mut next, mut next_moment) = (cost.clone(), moment.clone());
+        let mut projected = vec![0.0; m + 1];
+        cost[0] = 0.0;
+        let mut turns = 0.0;
+        let mut last: Option<Vector2<f64>> = None;
+        for k in 0..self.steps {
+            let (wk, t) = weight(k);
+            if let Some(prev) = last {
+                turns += (wk - prev).norm();
+            }
+            last = Some(wk);
+            let (c, s) = ((self.w * t).cos(), (self.w * t).sin());
+            // Points reachable from the start by now and from which the end still is.
+            let hi = ((k + 1) * self.forward).min(m);
+            let lo = m.saturating_sub((self.steps - k - 1) * self.forward);
+            next.fill(f64::INFINITY);
+            // W_k·r at each point, so a step's cost is a difference of two of them.
+            let first = lo.saturating_sub(self.forward);
+            let last_point = (hi + self.back).min(m);
+            for (p, r) in projected[first..=last_point].iter_mut().zip(&self.points[first..=last_point]) {
+                *p = wk.dot(r);
+            }
+            for j in lo..=hi {
+                let (mut v, mut from) = (f64::INFINITY, j);
+                let froms = j.saturating_sub(self.forward)..=(j + self.back).min(m);
+                for (i, (c_i, x_i)) in cost[froms.clone()].iter().zip(&projected[froms.clone()]).enumerate() {
+                    let c_ij = c_i + projected[j] - x_i;
+                    if c_ij < v {
+                        (v, from) = (c_ij, froms.start() + i);
+                    }
+                }
+                next[j] = v;
+                if v.is_finite() {
+                    let dr = self.points[j] - self.points[from];
+                    next_moment[j] = moment[from] + Matrix2::from_columns(&[dr * c, -dr * s]);
+                }
+            }
+            std::mem::swap(&mut cost, &mut next);
+            std::mem::swap(&mut moment, &mut next_moment);
+        }
+        let sigma = a.svd(false, false).singular_values[0];
+        let slack = 0.5 * sigma * self.w * self.dt * self.travel + 0.5 * self.beta_max * self.dl * turns;
+        (cost[m] - slack, moment[m])
+    }
 }
 
 /// `β(l)` along the path: a fine grid, plus the middle of every polyline segment so that a
@@ -192,6 +432,86 @@ mod tests {
         let plan = least_residual(&path, h, G, LOOP, (0.0, 1.0), path.end()).unwrap();
         assert!(b < 0.01 * plan, "{b} vs plan {plan}");
         assert_eq!(least_residual(&path, h, G, LOOP, (0.0, 1.0), 0.9 * path.end()), None);
+    }
+
+    /// Two segments at a right angle, `len` each at `v`.
+    fn corner(len: f64, v: f64) -> PlannedPath {
+        let points = vec![Vector2::zeros(), Vector2::new(len, 0.0), Vector2::new(len, len)];
+        PlannedPath::Polyline(Polyline::with_axis_speed(points, v).unwrap())
+    }
+
+    /// The residual amplitude (rad) of a forward law given as the times each segment of
+    /// `corner(len, v)` moves at full speed, `[(start, end), ...]` per segment, in closed
+    /// form: `U` per axis is `v ∫ e^{−iωt} dt` over its intervals, and the largest swing
+    /// of the free oscillation is the largest `|n·U|` over directions `n` (scanned finely).
+    fn corner_residual(v: f64, h: f64, moving: [&[(f64, f64)]; 2]) -> f64 {
+        let w = (G / h).sqrt();
+        let axis = |iv: &[(f64, f64)]| {
+            iv.iter().fold((0.0, 0.0), |(re, im), &(a, b)| {
+                // ∫ₐᵇ e^{−iωt} dt = (sin ωb − sin ωa)/ω − i (cos ωa − cos ωb)/ω
+                (re + ((w * b).sin() - (w * a).sin()) / w, im - ((w * a).cos() - (w * b).cos()) / w)
+            })
+        };
+        let (ux, uy) = (axis(moving[0]), axis(moving[1]));
+        let most = (0..20000)
+            .map(|k| {
+                let a = std::f64::consts::PI * k as f64 / 20000.0;
+                let (c, s) = (a.cos(), a.sin());
+                (c * ux.0 + s * uy.0).hypot(c * ux.1 + s * uy.1)
+            })
+            .fold(0.0, f64::max);
+        lag(h) * v * most / h
+    }
+
+    /// In order and with the end due at the plan's own end, the plan is the only forward
+    /// law, so the bound is its own residual (closed form above) to within the grid's slack.
+    #[test]
+    fn in_order_with_no_slack_the_bound_is_the_plans_own_residual() {
+        for (len, v, h) in [(0.2, 0.2, 2.0), (0.1, 0.25, 1.5)] {
+            let path = corner(len, v);
+            let p1 = len / v;
+            let exact = corner_residual(v, h, [&[(0.0, p1)], &[(p1, 2.0 * p1)]]);
+            let b = least_residual_in_order(&path, h, G, LOOP, (0.0, 1.0), path.end()).unwrap();
+            assert!(b <= exact * 1.001 + 1e-9 && b >= 0.95 * exact, "{len} {v} {h}: {b} vs {exact}");
+        }
+    }
+
+    /// Two perpendicular short segments (each shorter than half a period), forward laws:
+    /// - the shaped law (each segment's halves half a period apart) ends at `T + P/2` and
+    ///   leaves nothing, so the bound must be ~0 there;
+    /// - by `E = 0.9 (T/2 + 3P/4)` the first segment's motion has at most `E − P/2` to
+    ///   cancel in (the second needs `P/2`), too little: along its own axis the least it can
+    ///   leave is the relaxed bound of that segment alone by `E − P/2`. The bound in order
+    ///   must find at least that, while the relaxed bound of the corner finds ~0, and it must
+    ///   not exceed what a law that ends by `E` leaves.
+    #[test]
+    fn in_order_a_corner_keeps_its_first_segment_to_its_own_time() {
+        let (len, v, h) = (0.15, 0.3, 2.0);
+        let path = corner(len, v);
+        let (p1, half) = (len / v, std::f64::consts::PI / (G / h).sqrt());
+        assert!(p1 < half);
+        let shaped = |gap: f64| {
+            let s1: [(f64, f64); 2] = [(0.0, p1 / 2.0), (gap, gap + p1 / 2.0)];
+            let o = gap + p1 / 2.0;
+            let s2: [(f64, f64); 2] = [(o, o + p1 / 2.0), (o + gap, o + gap + p1 / 2.0)];
+            (corner_residual(v, h, [&s1, &s2]), o + gap + p1 / 2.0)
+        };
+        let (left, end) = shaped(half);
+        assert!(left < 1e-9, "{left}");
+        let at_end = least_residual_in_order(&path, h, G, LOOP, (0.0, 1.0), end * 1.01).unwrap();
+        let plan = least_residual_in_order(&path, h, G, LOOP, (0.0, 1.0), path.end()).unwrap();
+        assert!(at_end < 0.01 * plan, "{at_end} vs the plan's {plan}");
+        let short = 0.9 * (half + 1.5 * p1);
+        let (squeezed, squeezed_end) = shaped((short - p1) / 2.0);
+        assert!((squeezed_end - short).abs() < 1e-9);
+        let first_alone = least_residual(&straight(len, v), h, G, LOOP, (0.0, 1.0), short - p1).unwrap();
+        let b = least_residual_in_order(&path, h, G, LOOP, (0.0, 1.0), short).unwrap();
+        let relaxed = least_residual(&path, h, G, LOOP, (0.0, 1.0), short).unwrap();
+        assert!(
+            b >= 0.95 * first_alone && b <= squeezed * 1.001,
+            "bound {b}, first segment alone {first_alone}, a law {squeezed}"
+        );
+        assert!(first_alone > 0.2 * plan && relaxed < 0.01 * plan, "relaxed {relaxed}, plan {plan}");
     }
 
     /// Going back along the path (`l̇ ≥ −1`) can only help: the bound never rises, and on a

@@ -8,8 +8,10 @@ use craneswing_control::sweep::{COMPLETION_LIMIT, RESIDUAL_GOAL_RAD};
 use craneswing_control::{simulate, Controller};
 
 /// Random cases where the bound is far from zero: two segments each under cables of
-/// 0.69–2.87 m; five short moves (0.47–1.74 s of plan) and seed 304 (9.1 s).
-const SHORT_CASES: [u64; 6] = [2, 4, 59, 105, 210, 304];
+/// 0.69–2.87 m; short moves (0.47–1.74 s of plan) and seed 304 (9.1 s). 143 and 157 are
+/// short moves the bound is far from zero on only with the path taken in order
+/// ([`craneswing_control::bound::least_residual_in_order`]).
+const SHORT_CASES: [u64; 8] = [2, 4, 59, 105, 143, 157, 210, 304];
 
 /// Every run of `off`, `drc` and `drc-plus` on the short cases leaves at least the bound at
 /// its own completion time (2 % allowed for the cable's nonlinearity). Where the plan alone
@@ -32,12 +34,14 @@ fn no_simulated_run_leaves_less_than_the_bound() {
 }
 
 /// The cases of the family on which the completion limit and the residual goal conflict:
-/// seeds 4, 105 and 210 (0.47–0.64 s of plan under 1.2–1.9 m cables) need at least 2.74×,
-/// 2.30× and 2.35× the plan to leave 0.3°, by the bound; seed 59, which drc-plus also
-/// misses, does not (1.87×).
+/// seeds 4, 105 and 210 (0.47–0.64 s of plan under 1.2–1.9 m cables) by the relaxed bound
+/// alone; 59, 143 and 157 (0.80–1.19 s of plan, 1.4–2.4 m) only with the path taken in
+/// order (at 2× the plan: 0.66°, 0.51°, 1.36°; relaxed: 0). Seeds 70 and 2 leave room.
 #[test]
 fn the_bound_names_the_cases_where_no_law_meets_both_goals() {
-    for (seed, conflict) in [(4, true), (105, true), (210, true), (59, false), (2, false)] {
+    for (seed, conflict) in
+        [(4, true), (105, true), (210, true), (59, true), (143, true), (157, true), (70, false), (2, false)]
+    {
         let sc = random_case(seed).scenario;
         let bound = least_residual_of(&sc, COMPLETION_LIMIT * sc.plan_end()).unwrap();
         assert_eq!(bound > RESIDUAL_GOAL_RAD, conflict, "seed {seed}: {}°", bound.to_degrees());
