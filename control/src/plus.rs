@@ -1206,11 +1206,9 @@ impl DrcPlusLoop {
         // against plain DRC's 0.48°). The law in force's own prediction is no yardstick:
         // it is off by the drift (random-233 on noise seed 1: a law that left 0.08° for
         // 0.49° was refused for a peak 0.003° above that prediction, and the run left 0.54°).
-        if self.drifted.is_some() {
-            if law.peak_swing() > peak_left {
-                self.drifted = None;
-                return;
-            }
+        if self.drifted.is_some() && law.peak_swing() > peak_left {
+            self.drifted = None;
+            return;
         }
         let (added_delay, residual) = (law.added_delay(), law.predicted_residual());
         self.controller.install(t, t_planned, law);

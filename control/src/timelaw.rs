@@ -989,12 +989,6 @@ impl TimeLaw {
         self.peak
     }
 
-    /// The largest swing (rad) the law predicts from clock time `nu` on.
-    pub fn peak_from(&self, nu: f64) -> f64 {
-        let (k, _) = self.index(nu);
-        self.theta.get(k..).unwrap_or(&[]).iter().map(|t| t.norm()).fold(0.0, f64::max)
-    }
-
     /// The largest swing (rad) the law predicts from the moment `l` reaches `L` to the end
     /// of its record: DESIGN.md's residual, in the believed model. This counts the swing
     /// while the platform still catches up with the reference, which `V(ω) = 0` does not.
