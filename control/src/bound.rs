@@ -133,10 +133,11 @@ pub fn least_residual(
 /// The larger of [`least_residual`] and [`least_residual_in_order`] for a scenario's path,
 /// true cable, inner loop and DRC rate limits: both bound every law, so their maximum does.
 pub fn least_residual_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f64> {
-    let lim = &sc.controller.limits;
-    let args = (&sc.path, sc.plant.cable_length, sc.plant.g, sc.plant.omega, (lim.ldot_min, lim.ldot_max), end_s);
-    let relaxed = least_residual(args.0, args.1, args.2, args.3, args.4, args.5)?;
-    Some(least_residual_in_order(args.0, args.1, args.2, args.3, args.4, args.5).map_or(relaxed, |o| o.max(relaxed)))
+    let (p, lim) = (&sc.plant, &sc.controller.limits);
+    let ldot = (lim.ldot_min, lim.ldot_max);
+    let relaxed = least_residual(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s)?;
+    let in_order = least_residual_in_order(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s);
+    Some(in_order.map_or(relaxed, |o| o.max(relaxed)))
 }
 
 /// [`least_residual`] with the path taken in order: the reference is at `r(l(t))`, one
