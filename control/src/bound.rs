@@ -238,21 +238,21 @@ pub fn least_residual_in_order(
 }
 
 /// The nearest matrix of nuclear norm ≤ 1: its singular values projected onto
-/// `{s ≥ 0, s₁ + s₂ ≤ 1}`.
-fn onto_nuclear_ball(a: Matrix2<f64>) -> Matrix2<f64> {
-    let svd = a.svd(true, true);
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else { return a };
-    let s = svd.singular_values;
-    let (s1, s2) = if s[0] + s[1] <= 1.0 {
-        (s[0], s[1])
+/// `{s ≥ 0, s₁ + s₂ ≤ 1}`. (Zero, trivially inside, if the decomposition fails: a matrix
+/// outside the ball would not give a bound.)
+fn onto_nuclear_ball(m: Matrix2<f64>) -> Matrix2<f64> {
+    let svd = m.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else { return Matrix2::zeros() };
+    let (a, b) = (svd.singular_values[0].max(0.0), svd.singular_values[1].max(0.0));
+    // Shift both down by the same amount until they sum to 1, none below 0 (in either
+    // order: the decomposition need not sort them).
+    let shift = ((a + b - 1.0) / 2.0).max(0.0);
+    let (s1, s2) = if a - shift < 0.0 {
+        (0.0, b.min(1.0))
+    } else if b - shift < 0.0 {
+        (a.min(1.0), 0.0)
     } else {
-        // Shift both down by the same amount until they sum to 1, none below 0.
-        let shift = (s[0] + s[1] - 1.0) / 2.0;
-        if s[1] - shift >= 0.0 {
-            (s[0] - shift, s[1] - shift)
-        } else {
-            (1.0_f64.min(s[0]), 0.0)
-        }
+        (a - shift, b - shift)
     };
     u * Matrix2::new(s1, 0.0, 0.0, s2) * v_t
 }
@@ -433,6 +433,21 @@ mod tests {
         let plan = least_residual(&path, h, G, LOOP, (0.0, 1.0), path.end()).unwrap();
         assert!(b < 0.01 * plan, "{b} vs plan {plan}");
         assert_eq!(least_residual(&path, h, G, LOOP, (0.0, 1.0), 0.9 * path.end()), None);
+    }
+
+    /// The projection onto the nuclear-norm ball lands inside it (the bound's validity rests
+    /// on it): singular values of the result sum to at most 1, and a matrix inside stays.
+    #[test]
+    fn the_projection_stays_in_the_nuclear_ball() {
+        for (a, b, c, d) in [(0.2, 0.0, 0.0, 1.5), (3.0, -1.0, 2.0, 0.5), (0.1, 0.2, -0.3, 0.1), (0.0, 2.0, 0.0, 0.0)] {
+            let m = Matrix2::new(a, b, c, d);
+            let p = onto_nuclear_ball(m);
+            let s = p.svd(false, false).singular_values;
+            assert!(s[0] + s[1] <= 1.0 + 1e-12, "{m} -> {p}");
+            if m.svd(false, false).singular_values.sum() <= 1.0 {
+                assert!((p - m).norm() < 1e-12, "{m} moved to {p}");
+            }
+        }
     }
 
     /// Two segments at a right angle, `len` each at `v`.
