@@ -291,6 +291,9 @@ impl OrderGrid {
         // dl ≥ hi·dt: a whole number of cells, as many as fit.
         let cells = ((end / (hi * dt)).floor() as usize).max(1);
         let dl = end / cells as f64;
+        // dl ≥ hi·dt by construction, so a law moves at most one cell forward and
+        // ⌈|lo|/hi⌉ back per time cell; the 1e-12 only keeps float noise on a whole ratio
+        // (dl = hi·dt exactly) from counting a step that cannot happen.
         let forward = (hi * dt / dl - 1e-12).ceil().max(1.0) as usize;
         let back = if lo < 0.0 { (-lo * dt / dl - 1e-12).ceil().max(1.0) as usize } else { 0 };
         let travel = if lo < 0.0 { beta_max * hi.max(-lo) * end_s } else { length };
@@ -479,24 +482,28 @@ mod tests {
         lag(h) * v * most / h
     }
 
-    /// In order and with the end due at the plan's own end, the plan is the only forward
-    /// law, so the bound is its own residual (closed form above) to within the grid's slack.
+    /// In order and with the end due at the plan's own end, the plan is the only law (one
+    /// that went back could not make up for it at `l̇ ≤ 1`), so the bound is its own residual
+    /// (closed form above) to within the grid's slack, forward-only or not.
     #[test]
     fn in_order_with_no_slack_the_bound_is_the_plans_own_residual() {
-        for (len, v, h) in [(0.2, 0.2, 2.0), (0.1, 0.25, 1.5)] {
-            let path = corner(len, v);
-            let p1 = len / v;
-            let exact = corner_residual(v, h, [&[(0.0, p1)], &[(p1, 2.0 * p1)]]);
-            let b = least_residual_in_order(&path, h, G, LOOP, (0.0, 1.0), path.end()).unwrap();
-            assert!(b <= exact * 1.001 + 1e-9 && b >= 0.95 * exact, "{len} {v} {h}: {b} vs {exact}");
+        for ldot in [(0.0, 1.0), (-1.0, 1.0)] {
+            for (len, v, h) in [(0.2, 0.2, 2.0), (0.1, 0.25, 1.5)] {
+                let path = corner(len, v);
+                let p1 = len / v;
+                let exact = corner_residual(v, h, [&[(0.0, p1)], &[(p1, 2.0 * p1)]]);
+                let b = least_residual_in_order(&path, h, G, LOOP, ldot, path.end()).unwrap();
+                assert!(b <= exact * 1.001 + 1e-9 && b >= 0.95 * exact, "{ldot:?} {len} {v} {h}: {b} vs {exact}");
+            }
         }
     }
 
-    /// Two perpendicular short segments (each shorter than half a period), forward laws:
+    /// Two perpendicular short segments of `P/2` each (`p1`, each shorter than half a
+    /// period), forward laws:
     /// - the shaped law (each segment's halves half a period apart) ends at `T + P/2` and
     ///   leaves nothing, so the bound must be ~0 there;
     /// - by `E = 0.9 (T/2 + 3P/4)` the first segment's motion has at most `E − P/2` to
-    ///   cancel in (the second needs `P/2`), too little: along its own axis the least it can
+    ///   cancel in (the second needs its `P/2`), too little: along its own axis the least it can
     ///   leave is the relaxed bound of that segment alone by `E − P/2`. The bound in order
     ///   must find at least that, while the relaxed bound of the corner finds ~0, and it must
     ///   not exceed what a law that ends by `E` leaves.
