@@ -298,9 +298,6 @@ pub struct SolvedPlan {
     /// The residual (rad) the law in force would leave from the same estimated state, in
     /// the same model ([`TimeLaw::residual_from`]).
     pub left: f64,
-    /// The largest swing (rad) the law in force would reach from that state on, in that
-    /// model ([`TimeLaw::outcome_from`]).
-    pub peak_left: f64,
 }
 
 impl PlanRequest {
@@ -317,8 +314,8 @@ impl PlanRequest {
         if peak_target.is_some() {
             settings.peak_target = peak_target;
         }
-        let (peak_left, left) = self.old.outcome_from(&self.path, &settings, &self.start, self.old_nu);
-        SolvedPlan { law: self.solve_law(&settings), peak_target, left, peak_left }
+        let left = self.old.residual_from(&self.path, &settings, &self.start, self.old_nu);
+        SolvedPlan { law: self.solve_law(&settings), peak_target, left }
     }
 
     fn solve_law(&self, settings: &LawSettings) -> TimeLaw {
@@ -1176,7 +1173,7 @@ impl DrcPlusLoop {
     }
 
     /// Put a law planned from the state at `t_planned` in force at `t`.
-    fn install(&mut self, t: f64, t_planned: f64, SolvedPlan { law, peak_target, left, peak_left }: SolvedPlan) {
+    fn install(&mut self, t: f64, t_planned: f64, SolvedPlan { law, peak_target, left }: SolvedPlan) {
         if let (Some(p), Some(r)) = (peak_target, &mut self.controller.cfg.replan) {
             r.settings.peak_target = Some(p);
             self.retarget = None;
@@ -1201,14 +1198,14 @@ impl DrcPlusLoop {
             }
         }
         // A replan the drift asked for must not raise the swing: its law may swing no more
-        // than the law in force would from the same state in the same model (seed 229 on
-        // noise seed 1, allowed the swing seen so far as well, went from 0.47° to 1.17°
-        // against plain DRC's 0.48°). The law in force's own prediction is no yardstick:
-        // it is off by the drift (random-233 on noise seed 1: a law that left 0.08° for
-        // 0.49° was refused for a peak 0.003° above that prediction, and the run left 0.54°).
-        if self.drifted.is_some() && law.peak_swing() > peak_left {
-            self.drifted = None;
-            return;
+        // than the law in force still predicts (seed 229 on noise seed 1, allowed the swing
+        // seen so far as well, went from 0.47° to 1.17° against plain DRC's 0.48°).
+        if self.drifted.is_some() {
+            let old = self.controller.law.as_ref().map_or(0.0, |l| l.peak_from(self.controller.nu));
+            if law.peak_swing() > old {
+                self.drifted = None;
+                return;
+            }
         }
         let (added_delay, residual) = (law.added_delay(), law.predicted_residual());
         self.controller.install(t, t_planned, law);

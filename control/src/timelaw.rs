@@ -989,6 +989,12 @@ impl TimeLaw {
         self.peak
     }
 
+    /// The largest swing (rad) the law predicts from clock time `nu` on.
+    pub fn peak_from(&self, nu: f64) -> f64 {
+        let (k, _) = self.index(nu);
+        self.theta.get(k..).unwrap_or(&[]).iter().map(|t| t.norm()).fold(0.0, f64::max)
+    }
+
     /// The largest swing (rad) the law predicts from the moment `l` reaches `L` to the end
     /// of its record: DESIGN.md's residual, in the believed model. This counts the swing
     /// while the platform still catches up with the reference, which `V(ω) = 0` does not.
@@ -1002,17 +1008,10 @@ impl TimeLaw {
     /// [`Self::predicted_residual`] takes it. A replan reports it for the law it replaces, so
     /// that a state that drifted out of reach of the law shows (`PlusEvent::Replanned`).
     pub fn residual_from(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, nu: f64) -> f64 {
-        self.outcome_from(path, s, start, nu).1
-    }
-
-    /// The largest swing (rad) this law reaches from `start` at clock time `nu` on, and the
-    /// residual it leaves ([`Self::residual_from`]), in the model of `s`.
-    pub fn outcome_from(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, nu: f64) -> (f64, f64) {
         let tail = self.theta.len().saturating_sub(self.l.len() - 1);
         let k_end = ((self.duration() - nu) / self.dt).ceil().max(0.0) as usize;
         let theta = self.predict(path, s, start, nu, k_end + tail);
-        let most = |t: &[Vector2<f64>]| t.iter().map(|t| t.norm()).fold(0.0, f64::max);
-        (most(&theta), most(theta.get(k_end..).unwrap_or(&[])))
+        theta[k_end..].iter().map(|t| t.norm()).fold(0.0, f64::max)
     }
 
     /// The predicted swing at clock time `ν` (rad); zero past what was recorded.

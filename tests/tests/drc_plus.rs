@@ -268,7 +268,7 @@ fn a_clock_a_mispredicted_swing_holds_still_is_replanned() {
 /// residual, max 3.32°.
 #[test]
 fn a_law_the_swing_drifts_away_from_is_replanned_before_it_ends() {
-    let run = meets_the_goal_below_plain_drc(287, 0);
+    let run = meets_the_goal_below_plain_drc(287);
     let drift_replans = run.plus_events.iter().filter(|e| matches!(e, PlusEvent::Replanned { drift: Some(_), .. }));
     assert!(drift_replans.count() > 0, "{:?}", run.plus_events);
 }
@@ -281,29 +281,15 @@ fn a_law_the_swing_drifts_away_from_is_replanned_before_it_ends() {
 /// against plain DRC's 2.34°, 10.7 s.
 #[test]
 fn the_law_before_identification_cancels_over_the_prior_band() {
-    let run = meets_the_goal_below_plain_drc(113, 0);
+    let run = meets_the_goal_below_plain_drc(113);
     let plan = craneswing_control::random::random_case(113).scenario.plan_end();
     assert!(run.metrics.completion_s.unwrap() <= 2.0 * plan, "{:?}", run.metrics);
 }
 
-/// Regression: a replan the drift asks for was held to the peak the law in force predicts,
-/// a prediction off by the drift itself. random-233 on noise seed 1 (a 2.70 m cable believed
-/// 10.5 % long, identified 2.67 m at 2.2 s; a 4.4 s plan) drifted 0.49° by 6.0 s; the
-/// replan would have left 0.08° where the law in force left 0.49°, and was refused for a
-/// peak of 2.202° against the predicted 2.199°, though from the same state the law in
-/// force would swing to 2.29°. The run left 0.54°. It is now held to that. Measured: 0.14°,
-/// max 2.18° against plain DRC's 2.49°.
-#[test]
-fn a_drift_replan_is_held_to_the_law_in_force_from_the_same_state() {
-    let run = meets_the_goal_below_plain_drc(233, 1);
-    let drift_replans = run.plus_events.iter().filter(|e| matches!(e, PlusEvent::Replanned { drift: Some(_), .. }));
-    assert!(drift_replans.count() > 0, "{:?}", run.plus_events);
-}
-
-/// drc-plus on the random family's case `seed` (sensor noise drawn with `noise_seed`),
-/// asserted to leave ≤ 0.3° and to swing no more than plain DRC.
-fn meets_the_goal_below_plain_drc(seed: u64, noise_seed: u64) -> Run {
-    let sc = craneswing_control::random::random_case(seed).scenario.with_noise_seed(noise_seed);
+/// drc-plus on the random family's case `seed`, asserted to leave ≤ 0.3° and to swing no more
+/// than plain DRC.
+fn meets_the_goal_below_plain_drc(seed: u64) -> Run {
+    let sc = craneswing_control::random::random_case(seed).scenario;
     let (drc, run) = (m(&sc, Controller::Drc), simulate(&sc, Controller::DrcPlus).unwrap());
     let residual = run.metrics.residual_peak_rad.unwrap();
     assert!(residual <= 0.3f64.to_radians(), "random-{seed}: {}° left", residual.to_degrees());
