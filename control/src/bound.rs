@@ -311,10 +311,6 @@ impl OrderGrid {
     /// - summed by parts, `Σ W_k·Δr_k − Σ W_k·ΔR_k` is at most `max|β| dl/2 · Σ|W_k − W_{k−1}|`.
     fn least(&self, a: &Matrix2<f64>) -> (f64, Matrix2<f64>) {
         let m = self.points.len() - 1;
-        let weight = |k: usize| {
-            let t = (k as f64 + 0.5) * self.dt;
-            (a.column(0) * (self.w * t).cos() - a.column(1) * (self.w * t).sin(), t)
-        };
         let mut cost = vec![f64::INFINITY; m + 1];
         let mut moment = vec![Matrix2::zeros(); m + 1];
         let (mut next, mut next_moment) = (cost.clone(), moment.clone());
@@ -323,12 +319,13 @@ impl OrderGrid {
         let mut turns = 0.0;
         let mut last: Option<Vector2<f64>> = None;
         for k in 0..self.steps {
-            let (wk, t) = weight(k);
+            let t = (k as f64 + 0.5) * self.dt;
+            let (c, s) = ((self.w * t).cos(), (self.w * t).sin());
+            let wk = a.column(0) * c - a.column(1) * s;
             if let Some(prev) = last {
                 turns += (wk - prev).norm();
             }
             last = Some(wk);
-            let (c, s) = ((self.w * t).cos(), (self.w * t).sin());
             // Points reachable from the start by now and from which the end still is.
             let hi = ((k + 1) * self.forward).min(m);
             let lo = m.saturating_sub((self.steps - k - 1) * self.forward);
