@@ -113,6 +113,20 @@ pub const DEVIATION_DEADBAND_STDS: f64 = 2.0;
 /// Relative uncertainty of the swing frequency before anything is identified: ω ± 12 %,
 /// the cable length from 21 % short to 29 % long.
 pub const GUARD_PRIOR_UNCERTAINTY: f64 = 0.12;
+/// Before identification the law is held below the largest swing of the plan alone and of
+/// plain DRC at five swing frequencies within ω(1 ± this), not only at ω: the random
+/// family's cables are up to 15 % off, ω up to 7.8 % (random-359, the length 12 % long:
+/// the law for the believed cable swung 0.88° in the model and 1.09° on the real cable,
+/// where plain DRC swung 0.96°).
+pub const PEAK_BAND: f64 = 0.08;
+/// How many times the first law is planned again, for a peak target lowered by the ratio it
+/// swings above the plan alone or plain DRC somewhere in [`PEAK_BAND`] (each costs the
+/// first plan again; one was enough on random-154, 227, 231 and 359).
+pub const PEAK_BAND_RETRIES: usize = 1;
+/// A law planned for a lowered peak target is taken where it leaves no more than this
+/// (rad) above the first law's residual in the believed model (0.01°: random-231's leaves
+/// 0.0664° against 0.0657°).
+pub const PEAK_BAND_SLACK: f64 = 0.01 * std::f64::consts::PI / 180.0;
 /// The guard allows this multiple of the uncertainty band.
 pub const GUARD_BAND_FACTOR: f64 = 1.5;
 /// The guard allows this many sensor σ on top of the band (the estimator's error).
@@ -590,6 +604,12 @@ impl DrcPlus {
     /// The planned law in force, if any.
     pub fn law(&self) -> Option<&TimeLaw> {
         self.law.as_ref()
+    }
+
+    /// The configuration it was built with: the first law, the replans' settings, plain
+    /// DRC's law.
+    pub fn config(&self) -> &PlusConfig {
+        &self.cfg
     }
 
     /// The path parameter of the reference (s); negative before the motion starts.

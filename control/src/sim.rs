@@ -216,7 +216,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             latest,
             band,
         );
-        let settings = crate::timelaw::LawSettings { peak_target: Some(target), ..settings };
+        let base = settings;
         // The safety net: the law records the band a frequency error may take its swing to.
         let mut guard = crate::plus::Guard::new(meas_std, sc.path.end());
         let start = crate::timelaw::PlanStart::at_rest(&sc.path);
@@ -224,24 +224,59 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // the completion target, leaves little at ω itself, and leaves less than the law for
         // ω alone over twice that band (`plus_prior_robustness`, `plus::PRIOR_BAND_CHECKED`,
         // `plus::PRIOR_BAND_RESIDUAL`).
-        let law = crate::timelaw::TimeLaw::plan(&sc.path, &settings, sc.dt, tail);
-        let robust =
-            crate::timelaw::LawSettings { robustness: settings.robustness.max(c.plus_prior_robustness), ..settings };
-        let (settings, law) = if robust.robustness > settings.robustness {
-            let robust_law = crate::timelaw::TimeLaw::plan(&sc.path, &robust, sc.dt, tail);
-            let left =
-                |l: &crate::timelaw::TimeLaw| l.band_residual(&sc.path, &settings, crate::plus::PRIOR_BAND_CHECKED);
-            if robust_law.duration() <= settings.deadline.unwrap_or(f64::INFINITY)
-                && robust_law.predicted_residual() <= crate::plus::PRIOR_BAND_RESIDUAL
-                && left(&robust_law) < left(&law)
-            {
-                (robust, robust_law)
-            } else {
-                (settings, law)
+        let plan_for = |target: crate::timelaw::PeakTarget| {
+            let settings = crate::timelaw::LawSettings { peak_target: Some(target), ..base };
+            let law = crate::timelaw::TimeLaw::plan(&sc.path, &settings, sc.dt, tail);
+            let robust = crate::timelaw::LawSettings {
+                robustness: settings.robustness.max(c.plus_prior_robustness),
+                ..settings
+            };
+            if robust.robustness > settings.robustness {
+                let robust_law = crate::timelaw::TimeLaw::plan(&sc.path, &robust, sc.dt, tail);
+                let left =
+                    |l: &crate::timelaw::TimeLaw| l.band_residual(&sc.path, &settings, crate::plus::PRIOR_BAND_CHECKED);
+                if robust_law.duration() <= settings.deadline.unwrap_or(f64::INFINITY)
+                    && robust_law.predicted_residual() <= crate::plus::PRIOR_BAND_RESIDUAL
+                    && left(&robust_law) < left(&law)
+                {
+                    return (robust, robust_law);
+                }
             }
-        } else {
             (settings, law)
         };
+        let (mut settings, mut law) = plan_for(target);
+        // The law is held below the swing of the plan alone and of plain DRC at five
+        // frequencies the cable may have (`plus::PEAK_BAND`), not only at the believed one:
+        // where it swings more than the less of them somewhere in the band, it is planned
+        // again for a target lowered by that ratio (`plus::PEAK_BAND_RETRIES`), and the new
+        // law taken if it swings less so and leaves about as little in the model.
+        let peak_band = crate::timelaw::BandOutcomes::new(
+            &sc.path,
+            &base,
+            &cfg.drc,
+            sc.dt,
+            sc.residual_window,
+            crate::plus::PEAK_BAND,
+        );
+        // Only a law the guard lets run is held so (one that cancels in part is chosen over
+        // the band below), and only by laws the guard lets run too.
+        let runs =
+            |l: &crate::timelaw::TimeLaw| l.duration() <= guard.completion_cap && l.peak_swing() <= with_drc.max_swing;
+        let mut ratio = law.peak_ratio_to_off_and_drc(&sc.path, &peak_band);
+        let mut lowered = target;
+        for _ in 0..crate::plus::PEAK_BAND_RETRIES {
+            if ratio <= 1.0 || !runs(&law) {
+                break;
+            }
+            lowered = crate::timelaw::PeakTarget { swing: lowered.swing / ratio, ..lowered };
+            let (s2, l2) = plan_for(lowered);
+            let r2 = l2.peak_ratio_to_off_and_drc(&sc.path, &peak_band);
+            let allowed =
+                (law.predicted_residual() + crate::plus::PEAK_BAND_SLACK).max(crate::timelaw::RESIDUAL_TOLERANCE);
+            if r2 < ratio && runs(&l2) && l2.predicted_residual() <= allowed {
+                (settings, law, ratio) = (s2, l2, r2);
+            }
+        }
         let mut law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
         guard.drc_peak = with_drc.max_swing;
         if law.duration() > guard.completion_cap || law.peak_swing() > guard.drc_peak {

@@ -496,6 +496,22 @@ impl TimeLaw {
         })
     }
 
+    /// The largest ratio, over the frequencies of `band`, of the swing this law (planned
+    /// from rest) reaches on the way to the less of what the plan alone and plain DRC reach
+    /// there: above 1, a cable off by as much as the band allows would have the law swing
+    /// more than one of them on it.
+    pub fn peak_ratio_to_off_and_drc(&self, path: &PlannedPath, band: &BandOutcomes) -> f64 {
+        let start = PlanStart::at_rest(path);
+        band.at
+            .iter()
+            .map(|(sf, off, with_drc)| {
+                let theta = self.predict(path, sf, &start, 0.0, self.theta.len());
+                let least = off.max_swing.min(with_drc.max_swing).max(f64::MIN_POSITIVE);
+                theta.iter().map(|t| t.norm()).fold(0.0, f64::max) / least
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// Where a law may hand over from plain DRC's motion to a plan: the interior vertices
     /// and a quarter, half and three quarters of the path.
     fn splice_points(path: &PlannedPath) -> Vec<f64> {

@@ -286,6 +286,31 @@ fn the_law_before_identification_cancels_over_the_prior_band() {
     assert!(run.metrics.completion_s.unwrap() <= 2.0 * plan, "{:?}", run.metrics);
 }
 
+/// Regression: random-359 (a 2.14 m cable believed 12 % long, a 4.3 s plan) swung 1.09°
+/// against plain DRC's 0.96° and the plan's 1.84°, before any identification: its first law
+/// kept below the peak target in the believed model (0.88° against 0.93°), and on the real
+/// cable, 6 % faster, the same law swings 1.09° where plain DRC's model swings 1.05°. The
+/// first law is now held below the plan alone and plain DRC at five frequencies over
+/// ω(1 ± 8 %) (`plus::PEAK_BAND`), and planned again for a target lowered by the ratio
+/// where it is not. Checked between the band's points too: on the real cable, in the linear
+/// model, the law that runs swings no more than plain DRC there. Measured: 0.82° max,
+/// 0.24° residual, 6.5 s (1.5×).
+#[test]
+fn the_first_law_is_held_below_off_and_drc_over_the_cable_uncertainty() {
+    use craneswing_control::timelaw::{BandOutcomes, LawSettings};
+    let sc = craneswing_control::random::random_case(359).scenario;
+    let plus = craneswing_control::sim::drc_plus_for(&sc, 0.0).unwrap().controller;
+    let cfg = plus.config();
+    let believed = cfg.replan.as_ref().expect("a planned law").settings;
+    let real = LawSettings { cable_length: sc.plant.cable_length, ..believed };
+    let on_the_real_cable = BandOutcomes::new(&sc.path, &real, &cfg.drc, sc.dt, sc.residual_window, 0.0);
+    let ratio = plus.law().expect("a planned law").peak_ratio_to_off_and_drc(&sc.path, &on_the_real_cable);
+    assert!(ratio <= 1.0, "on the real cable the first law swings {ratio:.3}× the less of off's and plain DRC's");
+    let run = meets_the_goal_below_plain_drc(359);
+    let off = m(&sc, Controller::Off);
+    assert!(run.metrics.max_swing_rad <= off.max_swing_rad, "{:?} vs {off:?}", run.metrics);
+}
+
 /// drc-plus on the random family's case `seed`, asserted to leave ≤ 0.3° and to swing no more
 /// than plain DRC.
 fn meets_the_goal_below_plain_drc(seed: u64) -> Run {
