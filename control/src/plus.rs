@@ -117,7 +117,7 @@ pub const GUARD_PRIOR_UNCERTAINTY: f64 = 0.12;
 /// plain DRC at five swing frequencies within ω(1 ± this), not only at ω: the random
 /// family's cables are up to 15 % off, ω up to 7.8 % (random-359, the length 12 % long:
 /// the law for the believed cable swung 0.88° in the model and 1.09° on the real cable,
-/// where plain DRC swung 0.96°).
+/// where plain DRC swung 0.96°). The default of `[controller] plus_peak_band`.
 pub const PEAK_BAND: f64 = 0.08;
 /// How many times the first law is planned again, for a peak target lowered by the ratio it
 /// swings above the plan alone or plain DRC somewhere in [`PEAK_BAND`] (each costs the

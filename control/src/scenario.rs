@@ -83,6 +83,9 @@ pub struct ControllerParams {
     /// Planned law: the band to cancel over until an identification is adopted, where that
     /// law still ends by the completion target (`plus::PRIOR_ROBUSTNESS`; 0: none).
     pub plus_prior_robustness: f64,
+    /// Planned law: the band of swing frequencies over which the first law is held below the
+    /// plan alone's and plain DRC's swing (`plus::PEAK_BAND`; 0: at the believed ω only).
+    pub plus_peak_band: f64,
     /// Planned law: identify the swing frequency online and replan when it differs.
     pub plus_identify: bool,
 }
@@ -174,6 +177,7 @@ impl Scenario {
                 plus_completion_target: Some(1.4),
                 plus_robustness: 0.0,
                 plus_prior_robustness: crate::plus::PRIOR_ROBUSTNESS,
+                plus_peak_band: crate::plus::PEAK_BAND,
                 plus_identify: true,
             },
             barrier: None,
@@ -440,6 +444,9 @@ impl Scenario {
         if !(0.0..0.5).contains(&c.plus_prior_robustness) {
             return Err(invalid("controller.plus_prior_robustness", "must be in [0, 0.5)"));
         }
+        if !(0.0..0.5).contains(&c.plus_peak_band) {
+            return Err(invalid("controller.plus_peak_band", "must be in [0, 0.5)"));
+        }
         let cfg = crate::drc::DrcConfig {
             gains: c.gains.unwrap_or_else(Matrix2::identity),
             lambda: c.lambda,
@@ -657,6 +664,7 @@ struct ControllerFile {
     plus_approach_speed: Option<f64>,
     plus_robustness: Option<f64>,
     plus_prior_robustness: Option<f64>,
+    plus_peak_band: Option<f64>,
     plus_identify: Option<bool>,
     plus_completion_target: Option<f64>,
 }
@@ -879,6 +887,7 @@ impl ScenarioFile {
         set(&mut sc.controller.plus_approach_speed, c.plus_approach_speed);
         set(&mut sc.controller.plus_robustness, c.plus_robustness);
         set(&mut sc.controller.plus_prior_robustness, c.plus_prior_robustness);
+        set(&mut sc.controller.plus_peak_band, c.plus_peak_band);
         // 0 switches the target off.
         if let Some(v) = c.plus_completion_target {
             sc.controller.plus_completion_target = (v > 0.0).then_some(v);

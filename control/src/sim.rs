@@ -246,23 +246,21 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         };
         let (mut settings, mut law) = plan_for(target);
         // The law is held below the swing of the plan alone and of plain DRC at five
-        // frequencies the cable may have (`plus::PEAK_BAND`), not only at the believed one:
+        // frequencies the cable may have (`plus_peak_band`, `plus::PEAK_BAND`), not only at the believed one:
         // where it swings more than the less of them somewhere in the band, it is planned
         // again for a target lowered by that ratio (`plus::PEAK_BAND_RETRIES`), and the new
         // law taken if it swings less so and leaves about as little in the model.
-        let peak_band = crate::timelaw::BandOutcomes::new(
-            &sc.path,
-            &base,
-            &cfg.drc,
-            sc.dt,
-            sc.residual_window,
-            crate::plus::PEAK_BAND,
-        );
+        let peak_band = (c.plus_peak_band > 0.0).then(|| {
+            crate::timelaw::BandOutcomes::new(&sc.path, &base, &cfg.drc, sc.dt, sc.residual_window, c.plus_peak_band)
+        });
+        let ratio_of =
+            |l: &crate::timelaw::TimeLaw| peak_band.as_ref().map_or(0.0, |b| l.peak_ratio_to_off_and_drc(&sc.path, b));
         // Only a law the guard lets run is held so (one that cancels in part is chosen over
         // the band below), and only by laws the guard lets run too.
+        guard.drc_peak = with_drc.max_swing;
         let runs =
-            |l: &crate::timelaw::TimeLaw| l.duration() <= guard.completion_cap && l.peak_swing() <= with_drc.max_swing;
-        let mut ratio = law.peak_ratio_to_off_and_drc(&sc.path, &peak_band);
+            |l: &crate::timelaw::TimeLaw| l.duration() <= guard.completion_cap && l.peak_swing() <= guard.drc_peak;
+        let mut ratio = ratio_of(&law);
         let mut lowered = target;
         for _ in 0..crate::plus::PEAK_BAND_RETRIES {
             if ratio <= 1.0 || !runs(&law) {
@@ -270,7 +268,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             }
             lowered = crate::timelaw::PeakTarget { swing: lowered.swing / ratio, ..lowered };
             let (s2, l2) = plan_for(lowered);
-            let r2 = l2.peak_ratio_to_off_and_drc(&sc.path, &peak_band);
+            let r2 = ratio_of(&l2);
             let allowed =
                 (law.predicted_residual() + crate::plus::PEAK_BAND_SLACK).max(crate::timelaw::RESIDUAL_TOLERANCE);
             if r2 < ratio && runs(&l2) && l2.predicted_residual() <= allowed {
@@ -278,8 +276,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             }
         }
         let mut law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
-        guard.drc_peak = with_drc.max_swing;
-        if law.duration() > guard.completion_cap || law.peak_swing() > guard.drc_peak {
+        if !runs(&law) {
             // No law that cancels ends in time, or the one that does swings more than plain
             // DRC on the way. The law that leaves least by 2× the plan (or DRC's end) runs
             // where the believed model, over the guard's whole band of frequencies, gives it

@@ -265,10 +265,16 @@ fn a_clock_a_mispredicted_swing_holds_still_is_replanned() {
 /// random-287 (a 1.616 m cable believed 7.6 % long, identified 1.632 m at 3.2 s; a 7.9 s
 /// plan) left 0.33° and swung 3.65° against plain DRC's 3.42°. The law is now replanned once
 /// the swing's drift from its prediction passes 0.25° (at 6.0 s, 0.283°). Measured: 0.097°
-/// residual, max 3.32°.
+/// residual, max 3.32°. Run with the first law held below `off` and `drc` at the believed
+/// ω only (`plus_peak_band = 0`): over the band the first law is another, and its swing
+/// does not drift (no drift replan; 0.15° residual, max 3.28°).
 #[test]
 fn a_law_the_swing_drifts_away_from_is_replanned_before_it_ends() {
-    let run = meets_the_goal_below_plain_drc(287);
+    let mut sc = craneswing_control::random::random_case(287).scenario;
+    sc.controller.plus_peak_band = 0.0;
+    let (drc, run) = (m(&sc, Controller::Drc), simulate(&sc, Controller::DrcPlus).unwrap());
+    assert!(run.metrics.residual_peak_rad.unwrap() <= 0.3f64.to_radians(), "{:?}", run.metrics);
+    assert!(run.metrics.max_swing_rad <= drc.max_swing_rad, "{:?} vs {drc:?}", run.metrics);
     let drift_replans = run.plus_events.iter().filter(|e| matches!(e, PlusEvent::Replanned { drift: Some(_), .. }));
     assert!(drift_replans.count() > 0, "{:?}", run.plus_events);
 }
