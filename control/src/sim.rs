@@ -246,10 +246,11 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         };
         let (mut settings, mut law) = plan_for(target);
         // The law is held below the swing of the plan alone and of plain DRC at five
-        // frequencies the cable may have (`plus_peak_band`, `plus::PEAK_BAND`), not only at the believed one:
-        // where it swings more than the less of them somewhere in the band, it is planned
-        // again for a target lowered by that ratio (`plus::PEAK_BAND_RETRIES`), and the new
-        // law taken if it swings less so and leaves about as little in the model.
+        // frequencies the cable may have (`plus_peak_band`, `plus::PEAK_BAND`), not only at
+        // the believed one: where it swings more than the less of them somewhere in the
+        // band, it is planned again for a target lowered by that ratio
+        // (`plus::PEAK_BAND_RETRIES`), and the new law taken if it swings less so and leaves
+        // about as little in the model.
         let peak_band = (c.plus_peak_band > 0.0).then(|| {
             crate::timelaw::BandOutcomes::new(&sc.path, &base, &cfg.drc, sc.dt, sc.residual_window, c.plus_peak_band)
         });
