@@ -321,8 +321,9 @@ impl PlanRequest {
     pub fn solve(&self) -> SolvedPlan {
         let mut settings = self.settings;
         let peak_target = self.retarget.map(|r| {
+            let bands = (IDENTIFIED_BAND, IDENTIFIED_BAND);
             let (target, _, _) =
-                PeakTarget::for_model(&self.path, &settings, r.drc, (r.dt, self.tail), r.latest, IDENTIFIED_BAND);
+                PeakTarget::for_model(&self.path, &settings, r.drc, (r.dt, self.tail), r.latest, bands);
             PeakTarget { drc: r.with_drc.then_some(r.drc), ..target }
         });
         if peak_target.is_some() {
@@ -1111,6 +1112,11 @@ pub enum PlusEvent {
         /// The drift of the swing from the replaced law's prediction that asked for this
         /// replan (rad, [`DrcPlus::drift`]), if that is what did ([`DRIFT_REPLAN`]).
         drift: Option<f64>,
+        /// The largest swing the new law predicts in the believed model (rad).
+        peak: f64,
+        /// The peak target in force for it (rad): the less of what the plan alone and plain
+        /// DRC would swing ([`PeakTarget::for_model`]); `None`: none.
+        target: Option<f64>,
     },
 }
 
@@ -1227,11 +1233,13 @@ impl DrcPlusLoop {
                 return;
             }
         }
-        let (added_delay, residual) = (law.added_delay(), law.predicted_residual());
+        let (added_delay, residual, peak) = (law.added_delay(), law.predicted_residual(), law.peak_swing());
+        let target = self.controller.cfg.replan.and_then(|r| r.settings.peak_target).map(|p| p.swing);
         self.controller.install(t, t_planned, law);
         if self.controller.fell_back().is_none() {
             let drift = self.drifted.take();
-            self.events.push(PlusEvent::Replanned { t, l: self.controller.l, added_delay, residual, left, drift });
+            let l = self.controller.l;
+            self.events.push(PlusEvent::Replanned { t, l, added_delay, residual, left, drift, peak, target });
         }
         self.note_fallback();
     }
@@ -1305,7 +1313,7 @@ impl DrcPlusLoop {
             r.settings.cable_length = h;
             r.settings.robustness = robustness;
             // The peak target is what plain DRC or the plan alone would swing: in the new model,
-            // at its least over the frequencies within IDENTIFIED_BAND of the new one. The
+            // each at its least over the frequencies within IDENTIFIED_BAND of the new one. The
             // replan computes it ([`Retarget`]).
             let dt = self.controller.law.as_ref().map_or(1e-3, |l| l.dt());
             self.retarget = r.settings.peak_target.map(|t| Retarget {

@@ -207,6 +207,9 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         // swing less on the way than either, and the guard picks between them where no law
         // ends in time.
         let latest = crate::sweep::COMPLETION_LIMIT * sc.path.end();
+        // Plain DRC over the prior's band; the plan alone at ω only (the band check below
+        // holds the first law below it over ±8 %; with the plan alone's band here too,
+        // random-157's partial law left 2.62°, above both).
         let band = crate::plus::GUARD_PRIOR_UNCERTAINTY;
         let (target, off, with_drc) = crate::timelaw::PeakTarget::for_model(
             &sc.path,
@@ -214,7 +217,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             cfg.drc,
             (sc.dt, sc.residual_window),
             latest,
-            band,
+            (band, 0.0),
         );
         let base = settings;
         // The safety net: the law records the band a frequency error may take its swing to.

@@ -139,27 +139,30 @@ impl PeakTarget {
     /// less of the two, in the believed linear model of `settings` (at step `dt`, the
     /// residual taken over `window` s): what a law for that model is to stay below, by
     /// `latest`. Plain DRC's swing is taken at its least over the swing frequencies
-    /// `ω (1 − band)`, `ω` and `ω (1 + band)`: DRC's feedback acts on the real pendulum, and
-    /// where the cable is not the believed one it may swing less than the model says, while
-    /// the law swings more (on seeds 40–99 of the random family, 3 of 60 cases swung above
-    /// plain DRC with the nominal target alone, 2 with the ±12 % band). The outcomes returned
-    /// are the nominal ones.
+    /// `ω (1 − drc_band)`, `ω` and `ω (1 + drc_band)`: DRC's feedback acts on the real
+    /// pendulum, and where the cable is not the believed one it may swing less than the model
+    /// says, while the law swings more (on seeds 40–99 of the random family, 3 of 60 cases
+    /// swung above plain DRC with the nominal target alone, 2 with the ±12 % band). The plan
+    /// alone's is taken at its least over `ω (1 ± off_band)` the same way: after an
+    /// identification, where the frequency is known to ±2 %, random-130 swung 2.50° against
+    /// the plan alone's 2.44° with it at the new frequency only. (Before one, the first law is
+    /// held below both over ±8 % by [`TimeLaw::peak_ratio_to_off_and_drc`]; `drc-plus` gives
+    /// its first target no `off_band`.) The outcomes returned are the nominal ones.
     pub fn for_model(
         path: &PlannedPath,
         settings: &LawSettings,
         drc: crate::drc::DrcConfig,
         (dt, window): (f64, f64),
         latest: f64,
-        band: f64,
+        (drc_band, off_band): (f64, f64),
     ) -> (Self, Outcome, Outcome) {
         let s = LawSettings { peak_target: None, ..*settings };
         let off = predict_outcome(path, &s, None, dt, window);
         let with_drc = predict_outcome(path, &s, Some(&drc), dt, window);
         let mut swing = off.max_swing.min(with_drc.max_swing);
-        if band > 0.0 {
-            for f in [1.0 - band, 1.0 + band] {
-                let sf = s.faster(f);
-                swing = swing.min(predict_outcome(path, &sf, Some(&drc), dt, window).max_swing);
+        for (band, with) in [(drc_band, Some(&drc)), (off_band, None)] {
+            for f in [1.0 - band, 1.0 + band].into_iter().filter(|_| band > 0.0) {
+                swing = swing.min(predict_outcome(path, &s.faster(f), with, dt, window).max_swing);
             }
         }
         (Self { swing, latest, drc: Some(drc) }, off, with_drc)

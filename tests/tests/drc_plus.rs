@@ -317,6 +317,31 @@ fn the_first_law_is_held_below_off_and_drc_over_the_cable_uncertainty() {
     assert!(run.metrics.max_swing_rad <= off.max_swing_rad, "{:?} vs {off:?}", run.metrics);
 }
 
+/// Regression: after an identification the peak target took the plan alone at the new
+/// frequency only, and plain DRC over ±2 % of it. random-130 (a 0.67 m cable believed 13 %
+/// long) identified 0.662 m at 1.0 s, where the plan alone swings 2.69° in the model (2.25° at
+/// ω − 2 %, 3.45° at ω + 2 %); its new law kept below that and swung 2.50° against the plan
+/// alone's 2.44° on the real cable. The plan alone is now taken at its least over the band
+/// too (target 2.25°). Measured: 1.82° max, 0.12° residual, 9.3 s (1.38×). The truth is the
+/// simulator's run of the plan alone, not the model.
+#[test]
+fn the_peak_target_takes_the_plan_alone_over_the_band_too() {
+    let sc = craneswing_control::random::random_case(130).scenario;
+    let off = m(&sc, Controller::Off);
+    let run = meets_the_goal_below_plain_drc(130);
+    let targets: Vec<f64> = run
+        .plus_events
+        .iter()
+        .filter_map(|e| match e {
+            PlusEvent::Replanned { target: Some(t), .. } => Some(*t),
+            _ => None,
+        })
+        .collect();
+    assert!(!targets.is_empty(), "{:?}", run.plus_events);
+    assert!(targets.iter().all(|t| *t <= off.max_swing_rad), "targets {targets:?} against off's {}", off.max_swing_rad);
+    assert!(run.metrics.max_swing_rad <= off.max_swing_rad, "{:?} vs {off:?}", run.metrics);
+}
+
 /// drc-plus on the random family's case `seed`, asserted to leave ≤ 0.3° and to swing no more
 /// than plain DRC.
 fn meets_the_goal_below_plain_drc(seed: u64) -> Run {
