@@ -119,24 +119,29 @@ fn rows(seeds: std::ops::Range<u64>, replan_delay: Option<f64>) -> Vec<RandomRow
 const CASES: u64 = 12;
 
 /// The seeded family: every case keeps the hard properties; the goals only part of the
-/// family meets are counted, so that a regression shows. Measured on seeds 0–11:
-/// completion ≤ 2× and residual ≤ 0.3° in 11 (not seed 4: 0.47 s of plan on a 1.6 m cable,
+/// family meets are counted, so that a regression shows. Measured on seeds 0–11: residual
+/// ≤ 0.3° in 11 and completion ≤ 2× in 10. Not seed 4 (0.47 s of plan on a 1.6 m cable,
 /// handed to plain DRC: its own 2.17× and 3.3°; by `craneswing_control::bound` no law on
-/// the path leaves 0.3° before 2.74× the plan, so no controller keeps both there).
+/// the path leaves 0.3° before 2.74× the plan, so no controller keeps both there). Seed 2
+/// ends at 2.02× since the plan alone's swing is taken over the identified band in the peak
+/// target: its law after the identification aims lower and swings 3.80° instead of 5.05°
+/// (the plan alone 6.08°), leaves 0.094° instead of 0.145°, and ends 0.03 s past 2× (1.78×
+/// before). That trade was made for random-130, whose max swing was above the plan alone's.
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_on_random_paths() {
-    assert_family(None, 11);
+    assert_family(None, (10, 11));
 }
 
 /// Seeds 0 … [`CASES`] − 1, replans `replan_delay` s late: the hard properties on every
-/// case, and completion ≤ 2× and residual ≤ 0.3° each in at least `counted` of them.
-fn assert_family(replan_delay: Option<f64>, counted: usize) {
+/// case, completion ≤ 2× in at least `completion` of them and residual ≤ 0.3° in at least
+/// `goal`.
+fn assert_family(replan_delay: Option<f64>, (completion, goal): (usize, usize)) {
     let all = rows(0..CASES, replan_delay);
     let bad: Vec<String> = all.iter().filter_map(|r| hard_properties(r).err()).collect();
     assert!(bad.is_empty(), "{} of {} cases fail:\n{}", bad.len(), all.len(), bad.join("\n"));
     let count = |f: &dyn Fn(&RandomRow) -> bool| all.iter().filter(|r| f(r)).count();
     let (completion_ok, goal_ok) = (count(&|r| r.verdict().completion), count(&|r| r.verdict().residual_goal));
-    assert!(completion_ok >= counted && goal_ok >= counted, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
+    assert!(completion_ok >= completion && goal_ok >= goal, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
 }
 
 /// The same cases with every replan put in force 25 ms after it was asked for, as the live
@@ -147,7 +152,7 @@ fn assert_family(replan_delay: Option<f64>, counted: usize) {
 /// started where it reaches the current `l`, seed 2 left 1.21°.
 #[test]
 fn drc_plus_is_never_worse_than_off_or_drc_with_its_replans_solved_late() {
-    assert_family(Some(0.025), 10);
+    assert_family(Some(0.025), (10, 10));
 }
 
 /// The guard at plan time: a law that cannot end within the cap is never started, and the
