@@ -289,6 +289,21 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
             _ => format!(" (seeds {})", unreachable.join(", ")),
         }
     ));
+    // Where no law that only moves forward can, but some law may: such a law has to go back.
+    let forward_only: Vec<String> = rows
+        .iter()
+        .filter(|r| r.goal_reachable_in_time() && !r.goal_reachable_forward_in_time())
+        .map(|r| r.case.seed.to_string())
+        .collect();
+    md.push_str(&match forward_only.len() {
+        0 => "\nLaws that only move forward along the path (as drc-plus plans them: dwells and slow-downs) are ruled out on no other case.\n".to_string(),
+        k => format!(
+            "\nNo law that only moves forward along the path (as drc-plus plans them: dwells and slow-downs) can do both on {k} more case{} ({} {}): there only a law that goes back along the path could.\n",
+            if k == 1 { "" } else { "s" },
+            if k == 1 { "seed" } else { "seeds" },
+            forward_only.join(", ")
+        ),
+    });
     let quantiles = |mut v: Vec<f64>| -> String {
         v.sort_by(f64::total_cmp);
         if v.is_empty() {
@@ -346,7 +361,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
 pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     use craneswing_control::Controller;
     let io = |p: &Path, source| BridgeError::Io { path: p.to_path_buf(), source };
-    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s,noise_seed,least_residual_by_limit_rad\n");
+    let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s,noise_seed,least_residual_by_limit_rad,least_residual_forward_by_limit_rad\n");
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.6e}"));
     for r in rows {
         let sc = &r.case.scenario;
@@ -356,7 +371,7 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
         };
         for (c, m) in [(Controller::Off, &r.off), (Controller::Drc, &r.drc), (Controller::DrcPlus, &r.plus)] {
             csv.push_str(&format!(
-                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{},{},{}\n",
+                "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{},{},{},{}\n",
                 r.case.seed,
                 sc.plan_end(),
                 r.case.axis_speed,
@@ -376,7 +391,8 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
                     String::new()
                 },
                 r.noise_seed,
-                opt(r.least_residual_by_limit)
+                opt(r.least_residual_by_limit),
+                opt(r.least_residual_forward_by_limit)
             ));
         }
     }

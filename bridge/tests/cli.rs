@@ -282,11 +282,13 @@ fn sweep_writes_the_study() {
     let random = std::fs::read_to_string(dir.join("random.csv")).unwrap();
     assert_eq!(random.lines().count(), 1 + 2 * 3, "{random}");
     assert!(
-        random.lines().next().is_some_and(|h| h.ends_with(",replan_delay_s,noise_seed,least_residual_by_limit_rad")),
+        random.lines().next().is_some_and(|h| h
+            .ends_with(",replan_delay_s,noise_seed,least_residual_by_limit_rad,least_residual_forward_by_limit_rad")),
         "{random}"
     );
     assert!(random.lines().skip(1).all(|l| l.split(',').nth(15) == Some("3")), "{random}");
     assert!(md.contains("No law on the path, whatever the controller"), "{md}");
+    assert!(md.contains("forward along the path (as drc-plus plans them"), "{md}");
     assert!(dir.join("sweep_random.png").exists());
     // A case runs again on its own by its seed and noise seed, with the numbers of its row.
     let row: Vec<&str> =

@@ -140,6 +140,19 @@ pub fn least_residual_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f
     Some(in_order.map_or(relaxed, |o| o.max(relaxed)))
 }
 
+/// [`least_residual_of`] for the laws that never go back along the path (`l̇ ∈ [0, l̇_max]`):
+/// the larger of the relaxed and the in-order bound for them. drc-plus plans only such laws
+/// (dwells and slow-downs; its DRC correction and plain DRC may step back), so where this is
+/// above the goal and [`least_residual_of`] is not, only a law that goes back along the path
+/// could meet the goal in time.
+pub fn least_residual_forward_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f64> {
+    let (p, lim) = (&sc.plant, &sc.controller.limits);
+    let ldot = (0.0, lim.ldot_max);
+    let relaxed = least_residual(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s)?;
+    let in_order = least_residual_in_order(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s);
+    Some(in_order.map_or(relaxed, |o| o.max(relaxed)))
+}
+
 /// [`least_residual`] with the path taken in order: the reference is at `r(l(t))`, one
 /// point of the path at a time, so what it has not reached yet it cannot move along, and
 /// each segment's motion must cancel within the time the law spends on it.

@@ -125,6 +125,9 @@ pub struct RandomRow {
     /// [`COMPLETION_LIMIT`] × the plan ([`crate::bound::least_residual_of`]), whatever the
     /// controller; `None` only if no law reaches the end by then.
     pub least_residual_by_limit: Option<f64>,
+    /// The same for the laws that never go back along the path, as drc-plus plans them
+    /// ([`crate::bound::least_residual_forward_of`]): at least [`Self::least_residual_by_limit`].
+    pub least_residual_forward_by_limit: Option<f64>,
 }
 
 /// Which of the study's properties a case keeps (true: kept).
@@ -185,6 +188,12 @@ impl RandomRow {
         self.least_residual_by_limit.is_some_and(|b| b <= RESIDUAL_GOAL_RAD)
     }
 
+    /// Whether some law that never goes back along the path could keep both the completion
+    /// limit and the residual goal ([`RandomRow::least_residual_forward_by_limit`]).
+    pub fn goal_reachable_forward_in_time(&self) -> bool {
+        self.least_residual_forward_by_limit.is_some_and(|b| b <= RESIDUAL_GOAL_RAD)
+    }
+
     /// Whether drc-plus's guard handed over to plain DRC's law in this run.
     pub fn fell_back(&self) -> bool {
         self.events.iter().any(|e| matches!(e, crate::plus::PlusEvent::FellBack { .. }))
@@ -220,6 +229,7 @@ pub fn random_row(seed: u64, replan_delay: Option<f64>, noise_seed: u64) -> Resu
     let drc = simulate(sc, Controller::Drc)?.metrics;
     let run = crate::sim::simulate_with_progress(sc, Controller::DrcPlus, replan_delay, &mut |_, _| {})?;
     let least_residual_by_limit = crate::bound::least_residual_of(sc, COMPLETION_LIMIT * sc.plan_end());
+    let least_residual_forward_by_limit = crate::bound::least_residual_forward_of(sc, COMPLETION_LIMIT * sc.plan_end());
     Ok(RandomRow {
         off,
         drc,
@@ -229,5 +239,6 @@ pub fn random_row(seed: u64, replan_delay: Option<f64>, noise_seed: u64) -> Resu
         replan_delay,
         noise_seed,
         least_residual_by_limit,
+        least_residual_forward_by_limit,
     })
 }

@@ -50,3 +50,46 @@ fn the_bound_names_the_cases_where_no_law_meets_both_goals() {
     let sc = random_case(4).scenario;
     assert_eq!(least_residual_of(&sc, 0.99 * sc.plan_end()), None);
 }
+
+/// The bound for the laws that never go back along the path
+/// (`craneswing_control::bound::least_residual_forward_of`) against the simulator. The plan
+/// alone is such a law, the only one that ends when it does, so it meets the bound to 5 %;
+/// a drc-plus run whose reference never stepped back (one of these eight: its DRC correction
+/// steps back on the others) is one too, and leaves no less (2 %
+/// allowed for the cable's nonlinearity) at its own completion. On random-191 and 369 this
+/// bound is above the goal at 2× the plan where the bound for all laws is not (0.41° and
+/// 0.43° against 0 and 0.14°): a law that meets the goal in time there has to go back.
+#[test]
+fn no_forward_run_leaves_less_than_the_forward_bound() {
+    use craneswing_control::bound::least_residual_forward_of;
+    let mut forward_plus_runs = 0;
+    for seed in [2, 4, 59, 105, 143, 157, 191, 369] {
+        let sc = random_case(seed).scenario;
+        for c in [Controller::Off, Controller::DrcPlus] {
+            let run = simulate(&sc, c).unwrap();
+            let forward = run.samples.windows(2).all(|w| w[1].l >= w[0].l - 1e-12);
+            assert!(forward || c != Controller::Off, "seed {seed}: the plan alone stepped back");
+            if !forward {
+                continue;
+            }
+            forward_plus_runs += usize::from(c == Controller::DrcPlus);
+            let m = run.metrics;
+            let (tc, res) = (m.completion_s.unwrap(), m.residual_peak_rad.unwrap());
+            let bound = least_residual_forward_of(&sc, tc).unwrap();
+            assert!(res >= 0.98 * bound, "seed {seed} {}: residual {res} below the forward bound {bound}", c.name());
+            if c == Controller::Off {
+                assert!(
+                    bound >= 0.95 * res,
+                    "seed {seed}: the forward bound {bound} is loose against the plan's {res}"
+                );
+            }
+        }
+        let end = COMPLETION_LIMIT * sc.plan_end();
+        let (all, forward) = (least_residual_of(&sc, end).unwrap(), least_residual_forward_of(&sc, end).unwrap());
+        assert!(forward >= all - 1e-12, "seed {seed}: fewer laws, less left: {forward} < {all}");
+        if seed == 191 || seed == 369 {
+            assert!(forward > RESIDUAL_GOAL_RAD && all <= RESIDUAL_GOAL_RAD, "seed {seed}: {forward} / {all}");
+        }
+    }
+    assert!(forward_plus_runs >= 1, "no drc-plus run that never stepped back was checked");
+}
