@@ -133,8 +133,14 @@ pub fn least_residual(
 /// The larger of [`least_residual`] and [`least_residual_in_order`] for a scenario's path,
 /// true cable, inner loop and DRC rate limits: both bound every law, so their maximum does.
 pub fn least_residual_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f64> {
-    let (p, lim) = (&sc.plant, &sc.controller.limits);
-    let ldot = (lim.ldot_min, lim.ldot_max);
+    let lim = &sc.controller.limits;
+    least_residual_both(sc, (lim.ldot_min, lim.ldot_max), end_s)
+}
+
+/// The larger of the relaxed and the in-order bound for a scenario's path, true cable and
+/// inner loop, with the path rate within `ldot`.
+fn least_residual_both(sc: &crate::scenario::Scenario, ldot: (f64, f64), end_s: f64) -> Option<f64> {
+    let p = &sc.plant;
     let relaxed = least_residual(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s)?;
     let in_order = least_residual_in_order(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s);
     Some(in_order.map_or(relaxed, |o| o.max(relaxed)))
@@ -146,11 +152,7 @@ pub fn least_residual_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f
 /// above the goal and [`least_residual_of`] is not, only a law that goes back along the path
 /// could meet the goal in time.
 pub fn least_residual_forward_of(sc: &crate::scenario::Scenario, end_s: f64) -> Option<f64> {
-    let (p, lim) = (&sc.plant, &sc.controller.limits);
-    let ldot = (0.0, lim.ldot_max);
-    let relaxed = least_residual(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s)?;
-    let in_order = least_residual_in_order(&sc.path, p.cable_length, p.g, p.omega, ldot, end_s);
-    Some(in_order.map_or(relaxed, |o| o.max(relaxed)))
+    least_residual_both(sc, (0.0, sc.controller.limits.ldot_max), end_s)
 }
 
 /// [`least_residual`] with the path taken in order: the reference is at `r(l(t))`, one
