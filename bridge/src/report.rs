@@ -278,16 +278,18 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
         "| (the guard handed over to plain DRC) | {} / {n} |\n",
         rows.iter().filter(|r| r.fell_back()).count()
     ));
+    // " (seed 4)", " (seeds 4, 105)", or nothing.
+    let seeds_in_parens = |seeds: &[String]| match seeds {
+        [] => String::new(),
+        [one] => format!(" (seed {one})"),
+        _ => format!(" (seeds {})", seeds.join(", ")),
+    };
     let unreachable: Vec<String> =
         rows.iter().filter(|r| !r.goal_reachable_in_time()).map(|r| r.case.seed.to_string()).collect();
     md.push_str(&format!(
         "\nNo law on the path, whatever the controller, can leave ≤ 0.3° and end within 2× the plan on {} of the {n} cases{}: the least residual any law leaves by then (`craneswing_control::bound`, from the linear pendulum alone) is above the goal. There the two properties conflict.\n",
         unreachable.len(),
-        match unreachable.len() {
-            0 => String::new(),
-            1 => format!(" (seed {})", unreachable[0]),
-            _ => format!(" (seeds {})", unreachable.join(", ")),
-        }
+        seeds_in_parens(&unreachable)
     ));
     // Where no law that only moves forward can, but some law may: such a law has to go back.
     let forward_only: Vec<String> = rows
@@ -298,10 +300,9 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     md.push_str(&match forward_only.len() {
         0 => "\nLaws that only move forward along the path (as drc-plus plans them: dwells and slow-downs) are ruled out on no other case.\n".to_string(),
         k => format!(
-            "\nNo law that only moves forward along the path (as drc-plus plans them: dwells and slow-downs) can do both on {k} more case{} ({} {}): there only a law that goes back along the path could.\n",
+            "\nNo law that only moves forward along the path (as drc-plus plans them: dwells and slow-downs) can do both on {k} more case{}{}: there only a law that goes back along the path could.\n",
             if k == 1 { "" } else { "s" },
-            if k == 1 { "seed" } else { "seeds" },
-            forward_only.join(", ")
+            seeds_in_parens(&forward_only)
         ),
     });
     let quantiles = |mut v: Vec<f64>| -> String {

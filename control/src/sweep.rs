@@ -228,8 +228,9 @@ pub fn random_row(seed: u64, replan_delay: Option<f64>, noise_seed: u64) -> Resu
     let off = simulate(sc, Controller::Off)?.metrics;
     let drc = simulate(sc, Controller::Drc)?.metrics;
     let run = crate::sim::simulate_with_progress(sc, Controller::DrcPlus, replan_delay, &mut |_, _| {})?;
-    let least_residual_by_limit = crate::bound::least_residual_of(sc, COMPLETION_LIMIT * sc.plan_end());
-    let least_residual_forward_by_limit = crate::bound::least_residual_forward_of(sc, COMPLETION_LIMIT * sc.plan_end());
+    let limit = COMPLETION_LIMIT * sc.plan_end();
+    let least_residual_by_limit = crate::bound::least_residual_of(sc, limit);
+    let least_residual_forward_by_limit = crate::bound::least_residual_forward_of(sc, limit);
     Ok(RandomRow {
         off,
         drc,

@@ -55,8 +55,8 @@ fn the_bound_names_the_cases_where_no_law_meets_both_goals() {
 /// (`craneswing_control::bound::least_residual_forward_of`) against the simulator. The plan
 /// alone is such a law, the only one that ends when it does, so it meets the bound to 5 %;
 /// a drc-plus run whose reference never stepped back (one of these eight: its DRC correction
-/// steps back on the others) is one too, and leaves no less (2 %
-/// allowed for the cable's nonlinearity) at its own completion. On random-191 and 369 this
+/// steps back on the others) is one too, and leaves no less (2 % allowed for the cable's
+/// nonlinearity) at its own completion. On random-191 and 369 this
 /// bound is above the goal at 2× the plan where the bound for all laws is not (0.41° and
 /// 0.43° against 0 and 0.14°): a law that meets the goal in time there has to go back.
 #[test]
