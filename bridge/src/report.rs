@@ -69,10 +69,11 @@ pub fn plus_event_line(controller: craneswing_control::Controller, e: &PlusEvent
 /// the law's reach before the replan came.
 pub fn replan_line(controller: craneswing_control::Controller, e: &PlusEvent) -> Option<String> {
     match e {
-        PlusEvent::Replanned { t, l, added_delay, residual, left, drift, peak, target } => Some(format!(
-            "{}: replanned at t = {t:.3} s (l = {l:.3} s){}: the new law adds {added_delay:.3} s, swings at most {:.3}°{} and leaves {:.3}° in the believed model; the law in force would have left {:.3}°",
+        PlusEvent::Replanned { t, l, added_delay, residual, left, drift, peak, target, band } => Some(format!(
+            "{}: replanned at t = {t:.3} s (l = {l:.3} s){}: the new law adds {added_delay:.3} s{}, swings at most {:.3}°{} and leaves {:.3}° in the believed model; the law in force would have left {:.3}°",
             controller.name(),
             drift.map_or(String::new(), |d| format!(", the swing {:.3}° adrift of the law's prediction", d.to_degrees())),
+            if *band > 0.0 { format!(", cancels over ω ± {:.1} %", 100.0 * band) } else { String::new() },
             peak.to_degrees(),
             target.map_or(String::new(), |p| format!(" (peak target {:.3}°)", p.to_degrees())),
             residual.to_degrees(),

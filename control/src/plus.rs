@@ -170,6 +170,14 @@ pub const PRIOR_BAND_CHECKED: f64 = 2.0 * PRIOR_ROBUSTNESS;
 /// half the 0.3° goal, so that a belief that was right still meets the goal with room (the
 /// band law of random-7 leaves 0.53° at ω, the law for ω alone 0.08°).
 pub const PRIOR_BAND_RESIDUAL: f64 = 0.15 * std::f64::consts::PI / 180.0;
+/// After an identification, the law may cancel over ω(1 ± this many standard deviations of
+/// the estimate, bias floor included) instead of at the estimate alone, on the prior band's
+/// three conditions ([`PRIOR_ROBUSTNESS`]). An estimate a fraction of a percent off runs the
+/// law out of phase for the rest of the move: random-145 adopted ω 0.27 % high (σ 0.6 %)
+/// and left 0.367°, 0.102° over the band. Taken unconditionally on the six cases missed
+/// after an identification, 1 σ and 2 σ each won three; 2 σ costs more time. The default of
+/// `[controller] plus_identified_robustness`.
+pub const IDENTIFIED_ROBUSTNESS_STDS: f64 = 1.0;
 /// Where no law that cancels ends by the cap, the one that leaves least ends by this many
 /// times the plan, or when plain DRC would end if later ([`crate::timelaw::TimeLaw::plan_by`]).
 pub const PARTIAL_END: f64 = 2.0;
@@ -299,6 +307,9 @@ struct Retarget {
     latest: f64,
     /// The target carries plain DRC's law (as the one it replaces did).
     with_drc: bool,
+    /// The band the law may cancel over instead of at the new ω alone: `band_stds` of the
+    /// estimate's relative standard deviation, bias floor included ([`Identify::band_stds`]).
+    band: f64,
 }
 
 /// A solved replan: the law, and the peak target it was planned for where the request
@@ -312,6 +323,9 @@ pub struct SolvedPlan {
     /// The residual (rad) the law in force would leave from the same estimated state, in
     /// the same model ([`TimeLaw::residual_from`]).
     pub left: f64,
+    /// Where the law after an identification cancels over the estimate's band: that band,
+    /// for the replans after it to keep.
+    pub robustness: Option<f64>,
 }
 
 impl PlanRequest {
@@ -330,7 +344,31 @@ impl PlanRequest {
             settings.peak_target = peak_target;
         }
         let left = self.old.residual_from(&self.path, &settings, &self.start, self.old_nu);
-        SolvedPlan { law: self.solve_law(&settings), peak_target, left }
+        let band = self.retarget.map(|r| r.band).filter(|&b| b > settings.robustness);
+        let (law, robustness) = match band {
+            Some(band) => self.solve_identified(&settings, band),
+            None => (self.solve_law(&settings), None),
+        };
+        SolvedPlan { law, peak_target, left, robustness }
+    }
+
+    /// The law after an identification: planned for the new ω alone and to cancel over the
+    /// estimate's band `band`. The band law is taken on the prior band's three conditions
+    /// ([`PRIOR_ROBUSTNESS`]): it ends by the completion target, leaves no more than
+    /// [`PRIOR_BAND_RESIDUAL`] at ω itself, and leaves less than the law for ω alone at the
+    /// worst frequency within twice its band.
+    fn solve_identified(&self, settings: &LawSettings, band: f64) -> (TimeLaw, Option<f64>) {
+        let law = self.solve_law(settings);
+        let banded = LawSettings { robustness: band, ..*settings };
+        let band_law = self.solve_law(&banded);
+        let checked = PRIOR_BAND_CHECKED / PRIOR_ROBUSTNESS * band;
+        let left = |l: &TimeLaw| l.band_residual_from(&self.path, settings, &self.start, checked);
+        let ends = settings.deadline.is_none_or(|d| self.start.elapsed + band_law.duration() <= d + 1e-9);
+        if ends && band_law.predicted_residual() <= PRIOR_BAND_RESIDUAL && left(&band_law) < left(&law) {
+            (band_law, Some(band))
+        } else {
+            (law, None)
+        }
     }
 
     fn solve_law(&self, settings: &LawSettings) -> TimeLaw {
@@ -398,6 +436,9 @@ pub struct Identify {
     /// The band the laws cancel over after an adoption (the configured one): the prior's
     /// ([`PRIOR_ROBUSTNESS`]) is for a belief not yet identified.
     pub robustness: f64,
+    /// The law after an adoption may cancel over ω(1 ± this many standard deviations of the
+    /// estimate) instead ([`IDENTIFIED_ROBUSTNESS_STDS`]; 0: never).
+    pub band_stds: f64,
 }
 
 /// How well a window of data determines ω: the RMS of the swing the fitted model explains
@@ -1117,6 +1158,10 @@ pub enum PlusEvent {
         /// The peak target in force for it (rad): the less of what the plan alone and plain
         /// DRC would swing ([`PeakTarget::for_model`]); `None`: none.
         target: Option<f64>,
+        /// The new law cancels over ω(1 ± this) (0: at ω alone): the prior's band before an
+        /// identification ([`PRIOR_ROBUSTNESS`]), the estimate's after one
+        /// ([`IDENTIFIED_ROBUSTNESS_STDS`]), or the configured `plus_robustness`.
+        band: f64,
     },
 }
 
@@ -1199,9 +1244,10 @@ impl DrcPlusLoop {
     }
 
     /// Put a law planned from the state at `t_planned` in force at `t`.
-    fn install(&mut self, t: f64, t_planned: f64, SolvedPlan { law, peak_target, left }: SolvedPlan) {
+    fn install(&mut self, t: f64, t_planned: f64, SolvedPlan { law, peak_target, left, robustness }: SolvedPlan) {
         if let (Some(p), Some(r)) = (peak_target, &mut self.controller.cfg.replan) {
             r.settings.peak_target = Some(p);
+            r.settings.robustness = robustness.unwrap_or(r.settings.robustness);
             self.retarget = None;
         }
         // The law an adoption leads to must keep below the peak target, what plain DRC
@@ -1235,11 +1281,12 @@ impl DrcPlusLoop {
         }
         let (added_delay, residual, peak) = (law.added_delay(), law.predicted_residual(), law.peak_swing());
         let target = self.controller.cfg.replan.and_then(|r| r.settings.peak_target).map(|p| p.swing);
+        let band = self.controller.cfg.replan.map_or(0.0, |r| r.settings.robustness);
         self.controller.install(t, t_planned, law);
         if self.controller.fell_back().is_none() {
             let drift = self.drifted.take();
             let l = self.controller.l;
-            self.events.push(PlusEvent::Replanned { t, l, added_delay, residual, left, drift, peak, target });
+            self.events.push(PlusEvent::Replanned { t, l, added_delay, residual, left, drift, peak, target, band });
         }
         self.note_fallback();
     }
@@ -1307,7 +1354,7 @@ impl DrcPlusLoop {
             adopted: h,
         });
         let gains = cfg.xi.map_or(drc.gains, |xi| DrcConfig::from_damping(xi, h, settings.g, drc.lambda).gains);
-        let robustness = cfg.robustness;
+        let (robustness, band) = (cfg.robustness, cfg.band_stds * sigma / est.omega);
         self.follow_cable_length(h, gains);
         if let Some(r) = &mut self.controller.cfg.replan {
             r.settings.cable_length = h;
@@ -1321,6 +1368,7 @@ impl DrcPlusLoop {
                 dt,
                 latest: t.latest,
                 with_drc: t.drc.is_some(),
+                band,
             });
         }
         // The new law's band: three standard deviations, with the bias floor.

@@ -83,6 +83,10 @@ pub struct ControllerParams {
     /// Planned law: the band to cancel over until an identification is adopted, where that
     /// law still ends by the completion target (`plus::PRIOR_ROBUSTNESS`; 0: none).
     pub plus_prior_robustness: f64,
+    /// Planned law: after an adoption, cancel over ω(1 ± this many standard deviations of the
+    /// estimate) where that law still ends by the completion target and leaves less over
+    /// twice that band (`plus::IDENTIFIED_ROBUSTNESS_STDS`; 0: at the new ω only).
+    pub plus_identified_robustness: f64,
     /// Planned law: the band of swing frequencies over which the first law is held below the
     /// plan alone's and plain DRC's swing (`plus::PEAK_BAND`; 0: at the believed ω only).
     pub plus_peak_band: f64,
@@ -177,6 +181,7 @@ impl Scenario {
                 plus_completion_target: Some(1.4),
                 plus_robustness: 0.0,
                 plus_prior_robustness: crate::plus::PRIOR_ROBUSTNESS,
+                plus_identified_robustness: crate::plus::IDENTIFIED_ROBUSTNESS_STDS,
                 plus_peak_band: crate::plus::PEAK_BAND,
                 plus_identify: true,
             },
@@ -444,6 +449,9 @@ impl Scenario {
         if !(0.0..0.5).contains(&c.plus_prior_robustness) {
             return Err(invalid("controller.plus_prior_robustness", "must be in [0, 0.5)"));
         }
+        if !(0.0..=5.0).contains(&c.plus_identified_robustness) {
+            return Err(invalid("controller.plus_identified_robustness", "must be in [0, 5] (standard deviations)"));
+        }
         if !(0.0..0.5).contains(&c.plus_peak_band) {
             return Err(invalid("controller.plus_peak_band", "must be in [0, 0.5)"));
         }
@@ -664,6 +672,7 @@ struct ControllerFile {
     plus_approach_speed: Option<f64>,
     plus_robustness: Option<f64>,
     plus_prior_robustness: Option<f64>,
+    plus_identified_robustness: Option<f64>,
     plus_peak_band: Option<f64>,
     plus_identify: Option<bool>,
     plus_completion_target: Option<f64>,
@@ -887,6 +896,7 @@ impl ScenarioFile {
         set(&mut sc.controller.plus_approach_speed, c.plus_approach_speed);
         set(&mut sc.controller.plus_robustness, c.plus_robustness);
         set(&mut sc.controller.plus_prior_robustness, c.plus_prior_robustness);
+        set(&mut sc.controller.plus_identified_robustness, c.plus_identified_robustness);
         set(&mut sc.controller.plus_peak_band, c.plus_peak_band);
         // 0 switches the target off.
         if let Some(v) = c.plus_completion_target {
@@ -1019,6 +1029,10 @@ mod tests {
             (
                 "[path]\nkind = \"test1\"\n[controller]\nplus_prior_robustness = -0.1\n",
                 "controller.plus_prior_robustness",
+            ),
+            (
+                "[path]\nkind = \"test1\"\n[controller]\nplus_identified_robustness = 6\n",
+                "controller.plus_identified_robustness",
             ),
             ("[path]\nkind = \"test1\"\n[controller]\nplus_swing_weight = -1\n", "controller.plus_swing_weight"),
             ("[path]\nkind = \"test1\"\n[controller]\nplus_vertex_dwell = 20\n", "controller.plus_vertex_dwell"),

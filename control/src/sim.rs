@@ -344,6 +344,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             min_excitation: crate::plus::MIN_EXCITATION,
             xi: (sc.controller.gains.is_none() && sc.controller.lqr.is_none()).then_some(sc.controller.xi),
             robustness: sc.controller.plus_robustness,
+            band_stds: sc.controller.plus_identified_robustness,
         };
         let window = id.window;
         (id, crate::identify::FrequencyIdentifier::new(sc.plant.g, window).with_sensor_std(meas_std))

@@ -473,12 +473,16 @@ impl TimeLaw {
     /// with the swing frequency anywhere in ω(1 ± rel) (at [`BAND_CHECK_POINTS`]): what a
     /// law that cancels over a band is compared by with one that cancels at ω alone.
     pub fn band_residual(&self, path: &PlannedPath, s: &LawSettings, rel: f64) -> f64 {
-        let start = PlanStart::at_rest(path);
+        self.band_residual_from(path, s, &PlanStart::at_rest(path), rel)
+    }
+
+    /// [`Self::band_residual`] for a law planned from `start` (a replan).
+    pub fn band_residual_from(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, rel: f64) -> f64 {
         let k_end = self.l.len() - 1;
         BAND_CHECK_POINTS
             .iter()
             .map(|&u| {
-                let theta = self.predict(path, &s.faster(1.0 + u * rel), &start, 0.0, self.theta.len());
+                let theta = self.predict(path, &s.faster(1.0 + u * rel), start, 0.0, self.theta.len());
                 theta.get(k_end..).unwrap_or(&[]).iter().map(|t| t.norm()).fold(0.0, f64::max)
             })
             .fold(0.0, f64::max)

@@ -188,11 +188,15 @@ fn a_law_that_cannot_end_in_time_leaves_the_run_to_plain_drc_or_the_plan() {
 /// 0.09°; with the adoption kept it swings 3.27° (1.24×). (Seeds 99, 121 and 253 are
 /// outside the seeds the planner's constants were tuned on.) Run with the law for ω alone
 /// before identification (`plus_prior_robustness = 0`): with the prior band the state at
-/// 6.0 s differs, the adoption is kept and the run ends at 2.00° max and 0.08°.
+/// 6.0 s differs, the adoption is kept and the run ends at 2.00° max and 0.08°. And with the
+/// law for the new ω alone after an adoption (`plus_identified_robustness = 0`): the law
+/// that cancels over the estimate's band swings 1.62° there, the adoption is kept, and the
+/// run ends at 1.88° max and 0.12°.
 #[test]
 fn an_identification_whose_law_would_swing_more_than_plain_drc_is_not_adopted() {
     let mut sc = craneswing_control::random::random_case(121).scenario;
     sc.controller.plus_prior_robustness = 0.0;
+    sc.controller.plus_identified_robustness = 0.0;
     let plus = simulate(&sc, Controller::DrcPlus).unwrap();
     let refused: Vec<(f64, f64)> = plus
         .plus_events

@@ -292,6 +292,21 @@ fn the_law_before_identification_cancels_over_the_prior_band() {
     assert!(run.metrics.completion_s.unwrap() <= 2.0 * plan, "{:?}", run.metrics);
 }
 
+/// Regression: after an identification the law cancelled at the estimate alone. random-145
+/// (a 0.433 m cable believed 6.3 % long, a 7.4 s plan; identified at 1.2 s as 0.431 m,
+/// ω = 4.773 ± 0.029 rad/s against the true 4.760) left 0.367°: the law for ω alone leaves
+/// 0.43° within twice the estimate's band in the model. The law after an identification now
+/// cancels over ω(1 ± σ) on the prior band's conditions (`plus::IDENTIFIED_ROBUSTNESS_STDS`).
+/// Measured: 0.102° residual, max 4.34° against plain DRC's 7.07°, 9.30 s (1.25×).
+#[test]
+fn the_law_after_an_identification_cancels_over_the_estimates_band() {
+    let run = meets_the_goal_below_plain_drc(145);
+    let plan = craneswing_control::random::random_case(145).scenario.plan_end();
+    assert!(run.metrics.completion_s.unwrap() <= 2.0 * plan, "{:?}", run.metrics);
+    let after = run.plus_events.iter().skip_while(|e| !matches!(e, PlusEvent::Identified { .. })).nth(1);
+    assert!(matches!(after, Some(PlusEvent::Replanned { band, .. }) if *band > 0.0), "{:?}", run.plus_events);
+}
+
 /// Regression: random-359 (a 2.14 m cable believed 12 % long, a 4.3 s plan) swung 1.09°
 /// against plain DRC's 0.96° and the plan's 1.84°, before any identification: its first law
 /// kept below the peak target in the believed model (0.88° against 0.93°), and on the real
