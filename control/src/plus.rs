@@ -362,9 +362,7 @@ impl PlanRequest {
         let banded = LawSettings { robustness: band, ..*settings };
         let band_law = self.solve_law(&banded);
         let checked = PRIOR_BAND_CHECKED / PRIOR_ROBUSTNESS * band;
-        let left = |l: &TimeLaw| l.band_residual_from(&self.path, settings, &self.start, checked);
-        let ends = settings.deadline.is_none_or(|d| self.start.elapsed + band_law.duration() <= d + 1e-9);
-        if ends && band_law.predicted_residual() <= PRIOR_BAND_RESIDUAL && left(&band_law) < left(&law) {
+        if band_law_runs(&self.path, settings, &self.start, &law, &band_law, checked) {
             (band_law, Some(band))
         } else {
             (law, None)
@@ -446,6 +444,25 @@ pub struct Identify {
 /// the quantisation step scores below 2.5 whatever its frequency.
 pub fn excitation(est: &crate::identify::FrequencyEstimate, sensor_std: f64) -> f64 {
     est.rms_model / sensor_std.max(1e-12)
+}
+
+/// Whether `band_law`, planned from `start` to cancel over a band of frequencies, runs instead
+/// of `law`, planned for ω alone in `settings`: it ends by the completion target, leaves no
+/// more than [`PRIOR_BAND_RESIDUAL`] at ω itself, and leaves less than `law` at the worst
+/// frequency within ω(1 ± `checked`). Before an identification for the prior's band
+/// ([`PRIOR_ROBUSTNESS`]), after one for the estimate's ([`IDENTIFIED_ROBUSTNESS_STDS`]).
+pub fn band_law_runs(
+    path: &PlannedPath,
+    settings: &LawSettings,
+    start: &PlanStart,
+    law: &TimeLaw,
+    band_law: &TimeLaw,
+    checked: f64,
+) -> bool {
+    let left = |l: &TimeLaw| l.band_residual_from(path, settings, start, checked);
+    start.elapsed + band_law.duration() <= settings.deadline.unwrap_or(f64::INFINITY)
+        && band_law.predicted_residual() <= PRIOR_BAND_RESIDUAL
+        && left(band_law) < left(law)
 }
 
 /// τ̇ of eq. (13) for the planned velocity `beta` and the swing `theta`.

@@ -236,12 +236,8 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             };
             if robust.robustness > settings.robustness {
                 let robust_law = crate::timelaw::TimeLaw::plan(&sc.path, &robust, sc.dt, tail);
-                let left =
-                    |l: &crate::timelaw::TimeLaw| l.band_residual(&sc.path, &settings, crate::plus::PRIOR_BAND_CHECKED);
-                if robust_law.duration() <= settings.deadline.unwrap_or(f64::INFINITY)
-                    && robust_law.predicted_residual() <= crate::plus::PRIOR_BAND_RESIDUAL
-                    && left(&robust_law) < left(&law)
-                {
+                let checked = crate::plus::PRIOR_BAND_CHECKED;
+                if crate::plus::band_law_runs(&sc.path, &settings, &start, &law, &robust_law, checked) {
                     return (robust, robust_law);
                 }
             }

@@ -469,14 +469,9 @@ impl TimeLaw {
         Some(best)
     }
 
-    /// The largest residual (rad) this law, planned from rest, leaves in the model of `s`
+    /// The largest residual (rad) this law, planned from `start`, leaves in the model of `s`
     /// with the swing frequency anywhere in ω(1 ± rel) (at [`BAND_CHECK_POINTS`]): what a
     /// law that cancels over a band is compared by with one that cancels at ω alone.
-    pub fn band_residual(&self, path: &PlannedPath, s: &LawSettings, rel: f64) -> f64 {
-        self.band_residual_from(path, s, &PlanStart::at_rest(path), rel)
-    }
-
-    /// [`Self::band_residual`] for a law planned from `start` (a replan).
     pub fn band_residual_from(&self, path: &PlannedPath, s: &LawSettings, start: &PlanStart, rel: f64) -> f64 {
         let k_end = self.l.len() - 1;
         BAND_CHECK_POINTS
