@@ -376,13 +376,36 @@ fn plain_drcs_model_reads_the_swing_through_the_sensor() {
 /// at 2 σ while the law runs free ([`craneswing_control::plus::DEVIATION_DEADBAND_STDS`]):
 /// 0.06°, 0.07°, 0.06°, 0.06°, 0.06°. Asserted: ≤ 0.1°, twice what a law may leave in the
 /// believed model.
+/// (One test per case, so that the test threads share them.)
+fn quantisation_error_does_not_hold_the_law_back(seed: u64) {
+    let mut sc = craneswing_control::random::random_case(seed).scenario;
+    sc.controller.cable_length = None;
+    let m = simulate(&sc, Controller::DrcPlus).unwrap().metrics;
+    let res = m.residual_peak_rad.unwrap();
+    assert!(res <= 0.1f64.to_radians(), "seed {seed}: residual {:.3}°", res.to_degrees());
+}
+
 #[test]
-fn quantisation_error_does_not_hold_the_law_back() {
-    for seed in [117, 221, 318, 331, 376] {
-        let mut sc = craneswing_control::random::random_case(seed).scenario;
-        sc.controller.cable_length = None;
-        let m = simulate(&sc, Controller::DrcPlus).unwrap().metrics;
-        let res = m.residual_peak_rad.unwrap();
-        assert!(res <= 0.1f64.to_radians(), "seed {seed}: residual {:.3}°", res.to_degrees());
-    }
+fn quantisation_error_does_not_hold_the_law_back_on_random_117() {
+    quantisation_error_does_not_hold_the_law_back(117);
+}
+
+#[test]
+fn quantisation_error_does_not_hold_the_law_back_on_random_221() {
+    quantisation_error_does_not_hold_the_law_back(221);
+}
+
+#[test]
+fn quantisation_error_does_not_hold_the_law_back_on_random_318() {
+    quantisation_error_does_not_hold_the_law_back(318);
+}
+
+#[test]
+fn quantisation_error_does_not_hold_the_law_back_on_random_331() {
+    quantisation_error_does_not_hold_the_law_back(331);
+}
+
+#[test]
+fn quantisation_error_does_not_hold_the_law_back_on_random_376() {
+    quantisation_error_does_not_hold_the_law_back(376);
 }

@@ -427,25 +427,36 @@ fn polyline() -> impl Strategy<Value = PlannedPath> {
     })
 }
 
+/// Either time law, end damping and all: every reference lies on the path, and the run
+/// completes. (One property per law, so that the test threads share the two halves.)
+fn references_lie_on_the_path(path: PlannedPath, theta0: (f64, f64), law: PlusTimeLaw) -> Result<(), TestCaseError> {
+    let mut sc = Scenario::test1();
+    sc.path = path;
+    sc.initial_theta = Vector2::new(theta0.0, theta0.1);
+    sc.controller.plus_time_law = law;
+    sc.controller.plus_completion_target = None;
+    // DRC may hold a plan with a 5.7° initial swing to four times its length (found by
+    // this property: the shaped law took 15 s over 3.6 s of plan); the default run ends
+    // at twice the plan.
+    sc.duration = Some(sc.start_time + 6.0 * sc.plan_end() + sc.residual_window + 2.0);
+    let run = simulate(&sc, Controller::DrcPlus).unwrap();
+    for s in &run.samples {
+        prop_assert!(sc.path.distance_to(s.q_ref) <= 1e-9);
+    }
+    prop_assert!(run.metrics.completion_s.is_some());
+    Ok(())
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
-    /// Either time law, end damping and all: every reference lies on the path.
+    #![proptest_config(ProptestConfig::with_cases(12))]
     #[test]
-    fn drc_plus_references_lie_on_the_path(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1), planned in any::<bool>()) {
-        let mut sc = Scenario::test1();
-        sc.path = path;
-        sc.initial_theta = Vector2::new(theta0.0, theta0.1);
-        sc.controller.plus_time_law = if planned { PlusTimeLaw::Planned } else { PlusTimeLaw::Shaped };
-        sc.controller.plus_completion_target = None;
-        // DRC may hold a plan with a 5.7° initial swing to four times its length (found by
-        // this property: the shaped law took 15 s over 3.6 s of plan); the default run ends
-        // at twice the plan.
-        sc.duration = Some(sc.start_time + 6.0 * sc.plan_end() + sc.residual_window + 2.0);
-        let run = simulate(&sc, Controller::DrcPlus).unwrap();
-        for s in &run.samples {
-            prop_assert!(sc.path.distance_to(s.q_ref) <= 1e-9);
-        }
-        prop_assert!(run.metrics.completion_s.is_some());
+    fn drc_plus_references_lie_on_the_path_with_the_planned_law(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
+        references_lie_on_the_path(path, theta0, PlusTimeLaw::Planned)?;
+    }
+
+    #[test]
+    fn drc_plus_references_lie_on_the_path_with_the_shaped_law(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
+        references_lie_on_the_path(path, theta0, PlusTimeLaw::Shaped)?;
     }
 }
 
