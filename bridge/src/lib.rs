@@ -11,6 +11,7 @@ pub mod clock;
 pub mod demo;
 pub mod error;
 pub mod offline_report;
+pub mod parallel;
 pub mod pipeline;
 pub mod plot;
 /// Protocol v1, now in `craneswing-link` (re-exported so existing paths keep working).

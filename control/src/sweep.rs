@@ -66,29 +66,63 @@ pub struct SweepRow {
     pub metrics: Metrics,
 }
 
-/// Run the study over `scenarios`; `progress(done, total)` after each run.
-pub fn sweep(scenarios: &[Scenario], progress: &mut dyn FnMut(usize, usize)) -> Result<Vec<SweepRow>> {
-    let grid = Parameter::grid();
-    let total = scenarios.len() * grid.iter().map(|g| g.1.len()).sum::<usize>() * Controller::ALL.len();
-    let mut rows = Vec::with_capacity(total);
+/// One run of the study, still to be done: independent of every other, so that a caller
+/// may run them on as many threads as it has.
+#[derive(Debug, Clone)]
+pub struct SweepJob {
+    /// The base scenario's name.
+    pub scenario: String,
+    /// The varied parameter.
+    pub parameter: Parameter,
+    /// Its value.
+    pub value: f64,
+    /// Controller.
+    pub controller: Controller,
+    /// The base scenario with the parameter applied.
+    pub varied: Scenario,
+}
+
+impl SweepJob {
+    /// Simulate it.
+    pub fn run(&self) -> Result<SweepRow> {
+        Ok(SweepRow {
+            scenario: self.scenario.clone(),
+            parameter: self.parameter,
+            value: self.value,
+            controller: self.controller,
+            metrics: simulate(&self.varied, self.controller)?.metrics,
+        })
+    }
+}
+
+/// The study's runs over `scenarios`, in the order of its rows.
+pub fn sweep_jobs(scenarios: &[Scenario]) -> Vec<SweepJob> {
+    let mut jobs = Vec::new();
     for base in scenarios {
-        for (p, values) in &grid {
+        for (p, values) in Parameter::grid() {
             for v in values {
-                let mut sc = base.clone();
-                p.apply(&mut sc, *v);
-                for c in Controller::ALL {
-                    let run = simulate(&sc, c)?;
-                    rows.push(SweepRow {
-                        scenario: base.name.clone(),
-                        parameter: *p,
-                        value: *v,
-                        controller: c,
-                        metrics: run.metrics,
-                    });
-                    progress(rows.len(), total);
-                }
+                let mut varied = base.clone();
+                p.apply(&mut varied, v);
+                jobs.extend(Controller::ALL.into_iter().map(|c| SweepJob {
+                    scenario: base.name.clone(),
+                    parameter: p,
+                    value: v,
+                    controller: c,
+                    varied: varied.clone(),
+                }));
             }
         }
+    }
+    jobs
+}
+
+/// Run the study over `scenarios` on this thread; `progress(done, total)` after each run.
+pub fn sweep(scenarios: &[Scenario], progress: &mut dyn FnMut(usize, usize)) -> Result<Vec<SweepRow>> {
+    let jobs = sweep_jobs(scenarios);
+    let mut rows = Vec::with_capacity(jobs.len());
+    for job in &jobs {
+        rows.push(job.run()?);
+        progress(rows.len(), jobs.len());
     }
     Ok(rows)
 }

@@ -3,7 +3,7 @@
 use super::*;
 use anyhow::{Context, Result};
 use craneswing_bridge::outln;
-use craneswing_bridge::{plot, report};
+use craneswing_bridge::{parallel, plot, report};
 use craneswing_control::Scenario;
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -69,17 +69,27 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out/sweep"));
         let pb = progress_bar(0, "sweep");
         let bases = [Scenario::test1(), Scenario::test2()].map(|s| s.with_noise_seed(a.noise_seed));
-        let rows = craneswing_control::sweep::sweep(&bases, &mut |d, t| {
+        // Every run is independent: they share the machine's threads, the rows in order.
+        let threads = parallel::available_threads();
+        let mut bar = |d: usize, t: usize| {
             pb.set_length(t as u64);
             pb.set_position(d as u64);
-        })?;
+        };
+        let jobs = craneswing_control::sweep::sweep_jobs(&bases);
+        let rows = parallel::run_indexed("sweep", jobs.len(), threads, &|i| jobs[i].run(), &mut bar)?;
         pb.finish_and_clear();
         let pb = progress_bar(0, "random paths");
-        let random =
-            craneswing_control::sweep::random_study(a.random_from..end, a.replan_delay, a.noise_seed, &mut |d, t| {
+        let seeds: Vec<u64> = (a.random_from..end).collect();
+        let random = parallel::run_indexed(
+            "random-paths",
+            seeds.len(),
+            threads,
+            &|i| craneswing_control::sweep::random_row(seeds[i], a.replan_delay, a.noise_seed),
+            &mut |d, t| {
                 pb.set_length(t as u64);
                 pb.set_position(d as u64);
-            })?;
+            },
+        )?;
         pb.finish_and_clear();
         let files = report::write_sweep(&rows, &random, &dir)?;
         outln!("{} runs; wrote {} files (sweep.csv, sweep.md, plots) to {}", rows.len(), files.len(), dir.display())?;
