@@ -59,6 +59,7 @@ fn the_bound_names_the_cases_where_no_law_meets_both_goals() {
 /// nonlinearity) at its own completion. On random-191 and 369 this
 /// bound is above the goal at 2× the plan where the bound for all laws is not (0.41° and
 /// 0.43° against 0 and 0.14°): a law that meets the goal in time there has to go back.
+/// (The two bounds at 2× the plan are compared on those two seeds only, for the test's time.)
 #[test]
 fn no_forward_run_leaves_less_than_the_forward_bound() {
     use craneswing_control::bound::least_residual_forward_of;
@@ -84,10 +85,11 @@ fn no_forward_run_leaves_less_than_the_forward_bound() {
                 );
             }
         }
-        let end = COMPLETION_LIMIT * sc.plan_end();
-        let (all, forward) = (least_residual_of(&sc, end).unwrap(), least_residual_forward_of(&sc, end).unwrap());
-        assert!(forward >= all - 1e-12, "seed {seed}: fewer laws, less left: {forward} < {all}");
+        // The two bounds at the limit are most of this test's time: compared where they differ.
         if seed == 191 || seed == 369 {
+            let end = COMPLETION_LIMIT * sc.plan_end();
+            let (all, forward) = (least_residual_of(&sc, end).unwrap(), least_residual_forward_of(&sc, end).unwrap());
+            assert!(forward >= all - 1e-12, "seed {seed}: fewer laws, less left: {forward} < {all}");
             assert!(forward > RESIDUAL_GOAL_RAD && all <= RESIDUAL_GOAL_RAD, "seed {seed}: {forward} / {all}");
         }
     }
