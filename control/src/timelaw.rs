@@ -1122,8 +1122,9 @@ struct Problem<'a> {
 
 impl Problem<'_> {
     fn evaluate(&self, dwell: &[f64]) -> Eval {
-        let nominal = self.sums(self.nominal.0, self.nominal.1, dwell);
-        let parts: Vec<Sums> = self.robust.iter().map(|(w, p0)| self.sums(*w, *p0, dwell)).collect();
+        let nominal = self.sums(self.nominal.0, self.nominal.1, dwell, true);
+        // Only V and its Jacobian are read at the robust frequencies: no envelope there.
+        let parts: Vec<Sums> = self.robust.iter().map(|(w, p0)| self.sums(*w, *p0, dwell, false)).collect();
         let parts = if parts.is_empty() { std::slice::from_ref(&nominal) } else { &parts[..] };
         let rows = 4 * parts.len();
         let v = DVector::from_iterator(rows, parts.iter().flat_map(|p| p.v.iter().copied()));
@@ -1131,7 +1132,9 @@ impl Problem<'_> {
         Eval { v, jac, envelope: nominal.envelope, envelope_grad: nominal.envelope_grad }
     }
 
-    fn sums(&self, wn: f64, p0: Vector4<f64>, dwell: &[f64]) -> Sums {
+    /// The sums at ω = `wn`; the envelope and its gradient only `with_envelope` (else 0 and
+    /// empty: they are most of the cost after the phases).
+    fn sums(&self, wn: f64, p0: Vector4<f64>, dwell: &[f64], with_envelope: bool) -> Sums {
         let (cells, candidates) = (self.cells, self.at);
         let m = candidates.len();
         let n = cells.b.len();
@@ -1185,6 +1188,9 @@ impl Problem<'_> {
                 }
                 jac[jj] = rot(suffix_t);
             }
+        }
+        if !with_envelope {
+            return Sums { v, jac, envelope: 0.0, envelope_grad: Vec::new() };
         }
         // The envelope penalty E(c) of the sums, with its gradient: the mean of f(P) =
         // (|P| − c)₊² over the motion (c = 0: the mean square), or with `per_period` their
@@ -1259,18 +1265,26 @@ impl Problem<'_> {
                 }
             }
             let cost: Vec<f64> = ev.envelope_grad.iter().map(|g| 1.0 + g).collect();
+            // J_F J_Fᵀ and J_F c_F over the free dwells. With every dwell free (each try's
+            // first pass) they do not depend on ρ: computed once for all the trust tries.
+            let normal = |free: &[bool]| {
+                let rows = ev.v.len();
+                let mut jjt = DMatrix::zeros(rows, rows);
+                let mut jc = DVector::zeros(rows);
+                for j in (0..m).filter(|&j| free[j]) {
+                    let col = ev.jac.column(j);
+                    jjt.ger(1.0, &col, &col, 1.0);
+                    jc.axpy(cost[j], &col, 1.0);
+                }
+                (jjt, jc)
+            };
+            let all_free = normal(&vec![true; m]);
             let step_for = |rho: f64| -> Vec<f64> {
                 let mut free = vec![true; m];
                 let mut step = vec![0.0; m];
-                for _pass in 0..8 {
+                for pass in 0..8 {
                     let rows = ev.v.len();
-                    let mut jjt = DMatrix::zeros(rows, rows);
-                    let mut jc = DVector::zeros(rows);
-                    for j in (0..m).filter(|&j| free[j]) {
-                        let col = ev.jac.column(j);
-                        jjt.ger(1.0, &col, &col, 1.0);
-                        jc.axpy(cost[j], &col, 1.0);
-                    }
+                    let (jjt, jc) = if pass == 0 { all_free.clone() } else { normal(&free) };
                     // Δ_j = −ρ (c_j + J_jᵀ ν), with ν from (ρ J_F J_Fᵀ + I/μ) ν = V − ρ J_F c_F:
                     // the step of cᵀΔ + |Δ|²/2ρ + μ|V + JΔ|²/2.
                     let Some(inv) = (jjt * rho + DMatrix::identity(rows, rows) / softness).try_inverse() else {
