@@ -27,6 +27,7 @@
 
 use crate::path::PlannedPath;
 use nalgebra::{DMatrix, DVector, Vector2, Vector4};
+use std::cell::RefCell;
 
 /// Path-parameter step (s) of the fine grid on which `V(ω)` is summed.
 const FINE_DL: f64 = 0.005;
@@ -1050,6 +1051,18 @@ struct Cells {
     scale: f64,
     /// The grid's step before the splits (s): the weight of one cell in the envelope.
     dl: f64,
+    /// The per-cell buffers [`Problem::sums`] fills at every evaluation, kept between them:
+    /// allocated afresh, a long path's (megabytes) came back from the kernel page by page
+    /// each time, a tenth of a plan's time in page faults.
+    scratch: RefCell<CellScratch>,
+}
+
+/// One entry per cell: the terms of the sum, the running sums `P_k` and their norms.
+#[derive(Default)]
+struct CellScratch {
+    terms: Vec<Vector4<f64>>,
+    partial: Vec<Vector4<f64>>,
+    partial_norm: Vec<f64>,
 }
 
 impl Cells {
@@ -1075,7 +1088,7 @@ impl Cells {
             })
             .sum::<f64>()
             .max(1e-12);
-        Self { l0, b, mid, scale, dl: len / n as f64 }
+        Self { l0, b, mid, scale, dl: len / n as f64, scratch: RefCell::default() }
     }
 }
 
@@ -1138,7 +1151,9 @@ impl Problem<'_> {
         let (cells, candidates) = (self.cells, self.at);
         let m = candidates.len();
         let n = cells.b.len();
-        let mut terms = Vec::with_capacity(n);
+        let mut scratch = cells.scratch.borrow_mut();
+        let CellScratch { terms, partial, partial_norm } = &mut *scratch;
+        terms.clear();
         let (mut j, mut shift) = (0usize, 0.0);
         for (b, mid) in cells.b.iter().zip(&cells.mid) {
             while j < m && candidates[j] <= *mid {
@@ -1149,9 +1164,9 @@ impl Problem<'_> {
             terms.push(Vector4::new(b.x * c, b.x * s, b.y * c, b.y * s) / cells.scale);
         }
         // Running sums P_k, and suffix sums of the terms and of P.
-        let mut partial = Vec::with_capacity(n);
+        partial.clear();
         let mut acc = p0;
-        for t in &terms {
+        for t in terms.iter() {
             acc += t;
             partial.push(acc);
         }
@@ -1199,7 +1214,9 @@ impl Problem<'_> {
         // sum after dwell j, so d Σ f(P_i)/dδ_j = Q_j · rot(Σ_i g_i P_i); a mean's
         // denominator grows by 1/dl.
         // |P| once for both penalties (the norms took a tenth of a plan's time).
-        let partial_norm: Vec<f64> = partial.iter().map(|p| p.norm()).collect();
+        partial_norm.clear();
+        partial_norm.extend(partial.iter().map(|p| p.norm()));
+        let (partial, partial_norm) = (&partial[..], &partial_norm[..]);
         let before_norm: Vec<f64> = before.iter().map(|q| q.norm()).collect();
         let penalty = |c: f64, per_period: bool| -> (f64, Vec<f64>) {
             let (weight_sum, growing) = if per_period {
