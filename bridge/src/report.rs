@@ -38,7 +38,7 @@ pub fn plus_event_line(controller: craneswing_control::Controller, e: &PlusEvent
                 if *off { "the plan alone (the model predicts it less residual swing than DRC)" } else { "plain DRC's law" }
             ),
             FallbackReason::Peak { law, drc } => format!(
-                "{name}: the planned law would swing {:.3}° on the way, more than plain DRC's {:.3}° in the same model; plain DRC's law runs",
+                "{name}: the planned law would swing {:.3}° on the way, not less than plain DRC's {:.3}° in the same model by the guard's margin; plain DRC's law runs",
                 law.to_degrees(),
                 drc.to_degrees()
             ),
@@ -54,7 +54,7 @@ pub fn plus_event_line(controller: craneswing_control::Controller, e: &PlusEvent
             target.to_degrees()
         )),
         PlusEvent::Partial { end, residual, off, drc } => Some(format!(
-            "{name}: no law that cancels the swing ends by the cap and swings no more than plain DRC on the way; the law that leaves least by {end:.2} s after the start runs ({:.3}° in the believed model, against {:.3}° for the plan alone and {:.3}° for plain DRC)",
+            "{name}: no law that cancels the swing ends by the cap and swings less than plain DRC on the way by the guard's margin; the law that leaves least by {end:.2} s after the start runs ({:.3}° in the believed model, against {:.3}° for the plan alone and {:.3}° for plain DRC)",
             residual.to_degrees(),
             off.to_degrees(),
             drc.to_degrees()

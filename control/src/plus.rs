@@ -70,8 +70,8 @@ pub struct PlusConfig {
 /// The safety net around a planned law. `drc-plus` drops the law for good and runs plain
 /// DRC's law, eq. (13) on the camera sample as [`crate::drc::Drc`] runs it, when
 /// - a (re)plan would end later than `completion_cap` after the motion start,
-/// - the law planned before the motion predicts a larger swing than plain DRC does in the
-///   same model (`drc_peak`), or
+/// - the law planned before the motion predicts a swing not smaller than plain DRC's in the
+///   same model (`drc_peak`) by the margin `peak_margin`, or
 /// - the estimated swing strays from the law's prediction by more than
 ///   `factor` × the band the frequency's uncertainty allows, plus `floor`
 ///   ([`TimeLaw::with_uncertainty`]).
@@ -97,9 +97,11 @@ pub struct Guard {
     /// so the plan runs alone instead of DRC.
     pub off_beats_drc: bool,
     /// The largest swing plain DRC reaches in the believed model (rad)
-    /// ([`crate::timelaw::predict_outcome`]): a law that predicts more is not started, and
-    /// the run is plain DRC's.
+    /// ([`crate::timelaw::predict_outcome`]): a law that predicts more than
+    /// `(1 − peak_margin)` times this is not started, and the run is plain DRC's.
     pub drc_peak: f64,
+    /// The fraction of `drc_peak` a law must keep below ([`GUARD_PEAK_MARGIN`]).
+    pub peak_margin: f64,
 }
 
 /// While the law runs free, DRC acts on the deviation from its predicted swing beyond this
@@ -110,6 +112,13 @@ pub struct Guard {
 /// 2 σ, 0.05°. Over seeds 0–399 on three noise draws, all five properties went from
 /// 357 / 342 / 355 to 364 / 353 / 364; 3 σ was worse (351 on the first draw).
 pub const DEVIATION_DEADBAND_STDS: f64 = 2.0;
+/// A law is started only if it predicts less swing on the way than plain DRC by this
+/// fraction of DRC's, in the believed model: the comparison is made at the believed
+/// frequency, and plain DRC's largest swing there is within 3.5 % RMS of the real run's
+/// (item 5 of the README's guarantee). A law that hugs DRC's peak closer than that is not
+/// known to swing less. Random-388 (the length 4 % long) planned a first law at 0.13 %
+/// below DRC's peak in the model; on the real cable it swung 3.434° against DRC's 3.315°.
+pub const GUARD_PEAK_MARGIN: f64 = 0.035;
 /// Relative uncertainty of the swing frequency before anything is identified: ω ± 12 %,
 /// the cable length from 21 % short to 29 % long.
 pub const GUARD_PRIOR_UNCERTAINTY: f64 = 0.12;
@@ -235,7 +244,13 @@ impl Guard {
             completion_cap: GUARD_COMPLETION_CAP * plan_s,
             off_beats_drc: false,
             drc_peak: f64::INFINITY,
+            peak_margin: GUARD_PEAK_MARGIN,
         }
+    }
+
+    /// The largest swing a law may predict in the believed model (rad) and still be started.
+    pub fn peak_allowed(&self) -> f64 {
+        self.drc_peak * (1.0 - self.peak_margin)
     }
 }
 
@@ -263,8 +278,9 @@ pub enum FallbackReason {
         /// The plan alone runs instead of plain DRC.
         off: bool,
     },
-    /// The law would swing more on the way than plain DRC, in the believed model. Decided
-    /// before the motion: plain DRC runs.
+    /// The law would swing more on the way than plain DRC less the guard's margin
+    /// ([`Guard::peak_allowed`]), in the believed model. Decided before the motion: plain
+    /// DRC runs.
     Peak {
         /// The law's largest predicted swing (rad).
         law: f64,
@@ -611,7 +627,7 @@ impl DrcPlus {
                 let end = law.duration();
                 let off = g.off_beats_drc;
                 plus.fall_back(t0, -t0, FallbackReason::Completion { end, off });
-            } else if law.peak_swing() > g.drc_peak {
+            } else if law.peak_swing() > g.peak_allowed() {
                 let (law, drc) = (law.peak_swing(), g.drc_peak);
                 plus.fall_back(t0, -t0, FallbackReason::Peak { law, drc });
             }
@@ -1138,8 +1154,8 @@ pub enum PlusEvent {
         /// Why.
         reason: FallbackReason,
     },
-    /// No law that cancels the swing ends by the cap and swings no more than plain DRC on
-    /// the way: the one that leaves least by `end` runs, since the believed model gives it
+    /// No law that cancels the swing ends by the cap and swings less than plain DRC on the
+    /// way by the guard's margin: the one that leaves least by `end` runs, since the believed model gives it
     /// no more swing than the plan alone and plain DRC over the guard's whole band
     /// ([`crate::timelaw::TimeLaw::plan_by`]). Decided before the motion; identification
     /// is off for the run.
@@ -1496,6 +1512,29 @@ mod tests {
             let (a, b) = (c.step(k as f64 * dt, dt, theta, path), drc.step(dt, theta, path));
             assert_eq!(a.q_ref, b.q_ref, "step {k}");
         }
+    }
+
+    /// A law that swings less than plain DRC in the believed model, but by less than the
+    /// guard's margin, is not started either; one below it by twice the margin is.
+    #[test]
+    fn a_law_within_the_margin_of_plain_drcs_peak_is_not_started() {
+        let sc = Scenario::test1();
+        let lp = crate::sim::drc_plus_for(&sc, 0.5).unwrap();
+        let mut cfg = lp.controller.cfg.clone();
+        let law = lp.controller.law.clone().unwrap();
+        let peak = law.peak_swing();
+        cfg.law = Some(law);
+        let guard = cfg.guard.as_mut().unwrap();
+        assert_eq!(guard.peak_margin, GUARD_PEAK_MARGIN);
+        guard.drc_peak = peak / (1.0 - 0.5 * GUARD_PEAK_MARGIN);
+        let c = DrcPlus::new(cfg.clone(), 0.5);
+        assert!(
+            matches!(c.fell_back(), Some((_, FallbackReason::Peak { law, drc })) if law == peak && drc > law),
+            "{:?}",
+            c.fell_back()
+        );
+        cfg.guard.as_mut().unwrap().drc_peak = peak / (1.0 - 2.0 * GUARD_PEAK_MARGIN);
+        assert_eq!(DrcPlus::new(cfg, 0.5).fell_back(), None);
     }
 
     /// The guard's hand-over, step by step: a law planned from the estimated state keeps

@@ -275,10 +275,26 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
                 (settings, law, ratio) = (s2, l2, r2);
             }
         }
+        // The guard starts a law only if it swings less than plain DRC by a margin
+        // (`plus::GUARD_PEAK_MARGIN`). One that runs but swings within it is planned once more
+        // for a target lowered by as much, and that law taken if it clears the margin and
+        // leaves about as little in the model; else the search below for a law that cancels
+        // in part, checked over the whole band, or plain DRC.
+        let clears = |l: &crate::timelaw::TimeLaw| runs(l) && l.peak_swing() <= guard.peak_allowed();
+        if runs(&law) && !clears(&law) {
+            let by = guard.peak_allowed() / law.peak_swing().max(f64::MIN_POSITIVE);
+            let (s2, l2) = plan_for(crate::timelaw::PeakTarget { swing: lowered.swing * by, ..lowered });
+            let allowed =
+                (law.predicted_residual() + crate::plus::PEAK_BAND_SLACK).max(crate::timelaw::RESIDUAL_TOLERANCE);
+            if clears(&l2) && l2.predicted_residual() <= allowed {
+                (settings, law) = (s2, l2);
+            }
+        }
+        let cleared = clears(&law);
         let mut law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
-        if !runs(&law) {
+        if !cleared {
             // No law that cancels ends in time, or the one that does swings more than plain
-            // DRC on the way. The law that leaves least by 2× the plan (or DRC's end) runs
+            // DRC on the way, less the guard's margin. The law that leaves least by 2× the plan (or DRC's end) runs
             // where the believed model, over the guard's whole band of frequencies, gives it
             // no more swing on the way and no more residual than both the plan alone and
             // plain DRC. Otherwise the guard hands the run over at the start: past the cap,
@@ -297,6 +313,9 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
                     let (residual, off, drc) = (p.predicted_residual(), off.residual, with_drc.residual);
                     partial = Some(crate::plus::PlusEvent::Partial { end: p.duration(), residual, off, drc });
                     law = p.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
+                    // Checked against both at five frequencies over the whole band, it needs
+                    // no margin at the believed one.
+                    guard.peak_margin = 0.0;
                 }
                 None => guard.off_beats_drc = off.residual < with_drc.residual,
             }

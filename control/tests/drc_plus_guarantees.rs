@@ -322,6 +322,21 @@ fn a_law_that_would_swing_more_than_plain_drc_gives_way_to_one_that_cancels_in_p
     assert!(r.plus.max_swing_rad <= r.off.max_swing_rad.min(r.drc.max_swing_rad), "{}", describe(&r));
 }
 
+/// Regression: seed 388 of the random family (a 3.1 s plan on a 2.28 m cable believed 4 %
+/// long) started a first law 0.13 % below plain DRC's peak in the believed model; on the
+/// real cable it swung 3.434° against DRC's 3.315°, the only run of seeds 0–399 whose max
+/// was above `off`'s or `drc`'s. A law now has to swing less than DRC by the guard's margin
+/// (`plus::GUARD_PEAK_MARGIN`); none does here, and the law that cancels in part and beats
+/// both over the band runs. Measured: 2.335° max, 0.323° left, 6.155 s (2.001×).
+#[test]
+fn a_first_law_that_hugs_plain_drcs_peak_is_not_started() {
+    let r = random_row(388, None, 0).unwrap();
+    assert!(r.events.iter().any(|e| matches!(e, PlusEvent::Partial { .. })), "{}", describe(&r));
+    assert!(r.plus.max_swing_rad <= 0.8 * r.off.max_swing_rad.min(r.drc.max_swing_rad), "{}", describe(&r));
+    let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
+    assert!(res(&r.plus) <= res(&r.off).min(res(&r.drc)), "{}", describe(&r));
+}
+
 /// The yardstick a law is held to is plain DRC's run in the believed model, and plain DRC
 /// reads the swing through the sensor: sampled at 60 Hz, 1–3 samples late, quantised to
 /// 4 mrad, noisy. Modelled so (with a noise draw of the model's own), its largest swing is
