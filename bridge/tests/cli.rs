@@ -183,18 +183,20 @@ fn live_with_no_robot_reports_it() {
 
 /// A scenario file for a loop run of about a second: 5 cm at 0.1 m/s, 0.5 s of residual
 /// window, with `extra` TOML appended.
-fn short_scenario(name: &str, extra: &str) -> std::path::PathBuf {
-    let sc = scratch(name).join("short.toml");
+/// Returns the folder (removed when dropped) and the file in it.
+fn short_scenario(name: &str, extra: &str) -> (common::Scratch, std::path::PathBuf) {
+    let dir = scratch(name);
+    let sc = dir.join("short.toml");
     let base = "residual_window = 0.5\n[path]\nkind = \"polyline\"\npoints = [[0, 0], [0.05, 0]]\naxis_speed = 0.1\n";
     std::fs::write(&sc, format!("{base}{extra}")).unwrap();
-    sc
+    (dir, sc)
 }
 
 /// `--show` opens the camera windows on a display (a virtual X server here) and draws
 /// frames in them while the loop runs.
 #[test]
 fn show_draws_camera_windows_on_a_display() {
-    let sc = short_scenario("show", "");
+    let (_dir, sc) = short_scenario("show", "");
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1024x768x24"])
         .arg(env!("CARGO_BIN_EXE_craneswing"))
@@ -214,7 +216,7 @@ fn show_draws_camera_windows_on_a_display() {
 /// another cable is run on the rig's, and the user is told, with both lengths.
 #[test]
 fn demo_warns_when_the_scenario_cable_is_not_the_rigs() {
-    let sc = short_scenario("demo-cable", "[plant]\ncable_length = 1.6\n");
+    let (_dir, sc) = short_scenario("demo-cable", "[plant]\ncable_length = 1.6\n");
     let out = craneswing().args(["demo", "--controller", "off", "--scenario"]).arg(&sc).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
@@ -227,7 +229,8 @@ fn demo_warns_when_the_scenario_cable_is_not_the_rigs() {
 /// 1.14 m would have left 0.70°.
 #[test]
 fn simulate_verbose_logs_what_each_replan_leaves() {
-    let sc = scratch("replan-log").join("told-wrong.toml");
+    let dir = scratch("replan-log");
+    let sc = dir.join("told-wrong.toml");
     std::fs::write(&sc, "[path]\nkind = \"test1\"\n[controller]\ncable_length = 1.14\n").unwrap();
     let run = |verbose: bool| {
         let mut cmd = craneswing();

@@ -23,7 +23,8 @@ struct Run {
 }
 
 fn offline(dir: &Path, extra: &[&str]) -> Run {
-    let out_csv = scratch(&format!("csv-{}", dir.file_name().unwrap().to_string_lossy())).join("angles.csv");
+    let out_dir = scratch(&format!("csv-{}", dir.file_name().unwrap().to_string_lossy()));
+    let out_csv = out_dir.join("angles.csv");
     let mut args = vec!["offline", dir.to_str().unwrap(), "--out", out_csv.to_str().unwrap(), "--stats"];
     args.extend_from_slice(extra);
     let out = craneswing(&args);

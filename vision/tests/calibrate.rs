@@ -25,14 +25,10 @@ use opencv::prelude::*;
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 
-fn scratch(name: &str) -> PathBuf {
-    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("craneswing-calib-{}-{n}-{name}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+// The bridge's scratch folders (removed when the test passes), shared rather than copied.
+#[path = "../../bridge/tests/common/mod.rs"]
+mod common;
+use common::scratch;
 
 fn testdata(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../testdata").join(name)
@@ -486,7 +482,7 @@ fn zero_corrects_a_rig_mounted_off_by_a_degree_and_a_half() {
     let rest = scratch("rest");
     let positions = [(0.0, 0.0), (0.2, 0.0), (-0.2, 0.15), (0.0, -0.2), (0.15, 0.2)];
     film(&rest, &truth, &believed, &rest_trajectory(&positions, 8), positions.len() as f64 * 8.0 / 60.0, 7);
-    let rep = zero_recordings(std::slice::from_ref(&rest), &believed, &mut |_, _| {}).unwrap();
+    let rep = zero_recordings(&[rest.to_path_buf()], &believed, &mut |_, _| {}).unwrap();
     for (c, (roll, pitch)) in rep.cameras.iter().zip(tilts) {
         eprintln!("{c:?}");
         // Camera y cannot tell (0, 0) from (0.2, 0): both put the cable in the same plane.
@@ -513,7 +509,7 @@ fn one_position_leaves_pitch_unobservable() {
     let (truth, tilts) = mounted_off(&believed);
     let rest = scratch("rest1");
     film(&rest, &truth, &believed, &rest_trajectory(&[(0.03, -0.02)], 12), 12.0 / 60.0, 5);
-    let rep = zero_recordings(&[rest], &believed, &mut |_, _| {}).unwrap();
+    let rep = zero_recordings(&[rest.to_path_buf()], &believed, &mut |_, _| {}).unwrap();
     for (c, (roll, _)) in rep.cameras.iter().zip(tilts) {
         assert!(c.pitch_rad.is_none(), "{c:?}");
         assert!((c.roll_rad - roll).abs() < 0.05f64.to_radians(), "{c:?}");
@@ -533,7 +529,7 @@ fn a_swinging_load_is_not_a_rest_recording() {
         })
         .collect();
     film(&dir, &believed, &believed, &Trajectory { samples }, 2.0, 3);
-    match zero_recordings(&[dir], &believed, &mut |_, _| {}) {
+    match zero_recordings(&[dir.to_path_buf()], &believed, &mut |_, _| {}) {
         Err(VisionError::NotAtRest { camera, swing_rad, .. }) => {
             assert_eq!(camera, "x");
             assert!(swing_rad > 4.5e-3 && swing_rad < 5.5e-3, "{swing_rad}");
