@@ -447,8 +447,24 @@ fn references_lie_on_the_path(path: PlannedPath, theta0: (f64, f64), law: PlusTi
     Ok(())
 }
 
+/// The properties' seed unless `PROPTEST_RNG_SEED` gives another ([`config`]).
+const PROPERTY_SEED: u64 = 1;
+
+/// Twelve cases drawn from [`PROPERTY_SEED`], or from `PROPTEST_RNG_SEED` when it is set
+/// (to explore other paths). A drc-plus run on one of these paths takes from a fraction of
+/// a second to tens of seconds. With a new draw on every run, the planned law's property
+/// alone took 19–85 s, and this file 35–152 s of `make test` (2026-12-25): CI time and
+/// failures were luck. From a fixed seed both are reproducible.
+fn config() -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(12);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(PROPERTY_SEED);
+    }
+    config
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(12))]
+    #![proptest_config(config())]
     #[test]
     fn drc_plus_references_lie_on_the_path_with_the_planned_law(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
         references_lie_on_the_path(path, theta0, PlusTimeLaw::Planned)?;
