@@ -1482,6 +1482,16 @@ mod tests {
     use super::*;
     use crate::scenario::Scenario;
 
+    /// test1's drc-plus settings with its first law in them, and that law's predicted peak.
+    fn test1_config_and_peak() -> (PlusConfig, f64) {
+        let lp = crate::sim::drc_plus_for(&Scenario::test1(), 0.5).unwrap();
+        let mut cfg = lp.controller.cfg.clone();
+        let law = lp.controller.law.clone().unwrap();
+        let peak = law.peak_swing();
+        cfg.law = Some(law);
+        (cfg, peak)
+    }
+
     /// Regression: seed 51 of the random family (then with the peak target at the nominal
     /// frequency alone) ran a law predicted to swing 5.55° where plain DRC swings 4.21° in
     /// the same model, and swung 5.47° against DRC's 4.12°. A law whose predicted swing
@@ -1490,11 +1500,7 @@ mod tests {
     #[test]
     fn a_law_that_would_swing_more_than_plain_drc_is_not_started() {
         let sc = Scenario::test1();
-        let lp = crate::sim::drc_plus_for(&sc, 0.5).unwrap();
-        let mut cfg = lp.controller.cfg.clone();
-        let law = lp.controller.law.clone().unwrap();
-        let peak = law.peak_swing();
-        cfg.law = Some(law);
+        let (mut cfg, peak) = test1_config_and_peak();
         let guard = cfg.guard.as_mut().unwrap();
         assert!(guard.drc_peak > peak, "test1's own law already swings more than DRC");
         guard.drc_peak = 0.9 * peak;
@@ -1518,12 +1524,7 @@ mod tests {
     /// guard's margin, is not started either; one below it by twice the margin is.
     #[test]
     fn a_law_within_the_margin_of_plain_drcs_peak_is_not_started() {
-        let sc = Scenario::test1();
-        let lp = crate::sim::drc_plus_for(&sc, 0.5).unwrap();
-        let mut cfg = lp.controller.cfg.clone();
-        let law = lp.controller.law.clone().unwrap();
-        let peak = law.peak_swing();
-        cfg.law = Some(law);
+        let (mut cfg, peak) = test1_config_and_peak();
         let guard = cfg.guard.as_mut().unwrap();
         assert_eq!(guard.peak_margin, GUARD_PEAK_MARGIN);
         guard.drc_peak = peak / (1.0 - 0.5 * GUARD_PEAK_MARGIN);
