@@ -1155,10 +1155,10 @@ pub enum PlusEvent {
         reason: FallbackReason,
     },
     /// No law that cancels the swing ends by the cap and swings less than plain DRC on the
-    /// way by the guard's margin: the one that leaves least by `end` runs, since the believed model gives it
-    /// no more swing than the plan alone and plain DRC over the guard's whole band
-    /// ([`crate::timelaw::TimeLaw::plan_by`]). Decided before the motion; identification
-    /// is off for the run.
+    /// way by the guard's margin: the one that leaves least by `end` runs, since the
+    /// believed model gives it no more swing than the plan alone and plain DRC over the
+    /// guard's whole band ([`crate::timelaw::TimeLaw::plan_by`]). Decided before the
+    /// motion; identification is off for the run.
     Partial {
         /// When the law ends (s after the motion start).
         end: f64,

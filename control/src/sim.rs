@@ -260,6 +260,12 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         guard.drc_peak = with_drc.max_swing;
         let runs =
             |l: &crate::timelaw::TimeLaw| l.duration() <= guard.completion_cap && l.peak_swing() <= guard.drc_peak;
+        // A law planned again is taken only if it leaves about as little in the model.
+        let about_as_little = |old: &crate::timelaw::TimeLaw, new: &crate::timelaw::TimeLaw| {
+            let allowed =
+                (old.predicted_residual() + crate::plus::PEAK_BAND_SLACK).max(crate::timelaw::RESIDUAL_TOLERANCE);
+            new.predicted_residual() <= allowed
+        };
         let mut ratio = ratio_of(&law);
         let mut lowered = target;
         for _ in 0..crate::plus::PEAK_BAND_RETRIES {
@@ -269,9 +275,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
             lowered = crate::timelaw::PeakTarget { swing: lowered.swing / ratio, ..lowered };
             let (s2, l2) = plan_for(lowered);
             let r2 = ratio_of(&l2);
-            let allowed =
-                (law.predicted_residual() + crate::plus::PEAK_BAND_SLACK).max(crate::timelaw::RESIDUAL_TOLERANCE);
-            if r2 < ratio && runs(&l2) && l2.predicted_residual() <= allowed {
+            if r2 < ratio && runs(&l2) && about_as_little(&law, &l2) {
                 (settings, law, ratio) = (s2, l2, r2);
             }
         }
@@ -284,9 +288,7 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         if runs(&law) && !clears(&law) {
             let by = guard.peak_allowed() / law.peak_swing().max(f64::MIN_POSITIVE);
             let (s2, l2) = plan_for(crate::timelaw::PeakTarget { swing: lowered.swing * by, ..lowered });
-            let allowed =
-                (law.predicted_residual() + crate::plus::PEAK_BAND_SLACK).max(crate::timelaw::RESIDUAL_TOLERANCE);
-            if clears(&l2) && l2.predicted_residual() <= allowed {
+            if clears(&l2) && about_as_little(&law, &l2) {
                 (settings, law) = (s2, l2);
             }
         }
@@ -294,11 +296,12 @@ pub fn drc_plus_for(sc: &Scenario, t_start: f64) -> Result<crate::plus::DrcPlusL
         let mut law = law.with_uncertainty(&sc.path, &settings, &start, guard.prior_uncertainty);
         if !cleared {
             // No law that cancels ends in time, or the one that does swings more than plain
-            // DRC on the way, less the guard's margin. The law that leaves least by 2× the plan (or DRC's end) runs
-            // where the believed model, over the guard's whole band of frequencies, gives it
-            // no more swing on the way and no more residual than both the plan alone and
-            // plain DRC. Otherwise the guard hands the run over at the start: past the cap,
-            // to whichever of those two the model prefers; above DRC's swing, to DRC.
+            // DRC on the way, less the guard's margin. The law that leaves least by 2× the
+            // plan (or DRC's end) runs where the believed model, over the guard's whole band
+            // of frequencies, gives it no more swing on the way and no more residual than
+            // both the plan alone and plain DRC. Otherwise the guard hands the run over at
+            // the start: past the cap, to whichever of those two the model prefers; above
+            // DRC's swing less the margin, to DRC.
             let end = (crate::plus::PARTIAL_END * sc.path.end()).max(with_drc.completion).min(guard.completion_cap);
             let (drc, window, band) = (cfg.drc, sc.residual_window, guard.prior_uncertainty);
             let yardstick = crate::timelaw::BandOutcomes::new(&sc.path, &settings, &drc, sc.dt, window, band);
