@@ -1171,6 +1171,23 @@ impl Problem<'_> {
             partial.push(acc);
         }
         let v = acc;
+        // −iω z as a real pair: (re, im) → (ω im, −ω re).
+        let rot = |z: Vector4<f64>| Vector4::new(z[1], -z[0], z[3], -z[2]) * wn;
+        let mut jac = vec![Vector4::zeros(); m];
+        {
+            let mut suffix_t = Vector4::zeros();
+            let mut k = n;
+            for jj in (0..m).rev() {
+                while k > 0 && cells.mid[k - 1] >= candidates[jj] {
+                    k -= 1;
+                    suffix_t += terms[k];
+                }
+                jac[jj] = rot(suffix_t);
+            }
+        }
+        if !with_envelope {
+            return Sums { v, jac, envelope: 0.0, envelope_grad: Vec::new() };
+        }
         // The swing also persists through a dwell: dwell j counts as δ_j / dl cells at the sum
         // Q_j reached before it.
         let dl = cells.dl;
@@ -1190,23 +1207,6 @@ impl Problem<'_> {
                 })
                 .collect()
         };
-        // −iω z as a real pair: (re, im) → (ω im, −ω re).
-        let rot = |z: Vector4<f64>| Vector4::new(z[1], -z[0], z[3], -z[2]) * wn;
-        let mut jac = vec![Vector4::zeros(); m];
-        {
-            let mut suffix_t = Vector4::zeros();
-            let mut k = n;
-            for jj in (0..m).rev() {
-                while k > 0 && cells.mid[k - 1] >= candidates[jj] {
-                    k -= 1;
-                    suffix_t += terms[k];
-                }
-                jac[jj] = rot(suffix_t);
-            }
-        }
-        if !with_envelope {
-            return Sums { v, jac, envelope: 0.0, envelope_grad: Vec::new() };
-        }
         // The envelope penalty E(c) of the sums, with its gradient: the mean of f(P) =
         // (|P| − c)₊² over the motion (c = 0: the mean square), or with `per_period` their
         // sum per swing period, so that a short excess (a corner) weighs as much on a long
