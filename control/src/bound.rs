@@ -223,7 +223,7 @@ pub fn least_residual_in_order(
             for second in ORDERED_SECOND_RANK {
                 let d = Matrix2::new(1.0, 0.0, 0.0, second) / (1.0 + second.abs());
                 let m = rot(a) * d * rot(b);
-                scan.push((coarse.least(&m).0, m));
+                scan.push((coarse.least_value(&m), m));
             }
         }
     }
@@ -325,6 +325,17 @@ impl OrderGrid {
     ///   times the length travelled in the cell, at most `travel` over all cells;
     /// - summed by parts, `Σ W_k·Δr_k − Σ W_k·ΔR_k` is at most `max|β| dl/2 · Σ|W_k − W_{k−1}|`.
     fn least(&self, a: &Matrix2<f64>) -> (f64, Matrix2<f64>) {
+        self.search::<true>(a)
+    }
+
+    /// [`Self::least`]'s value alone: the scan reads no `M`, and carrying it along every
+    /// point's best path made the bound about a quarter slower (2026-12-25; same values).
+    fn least_value(&self, a: &Matrix2<f64>) -> f64 {
+        self.search::<false>(a).0
+    }
+
+    /// The shortest-path search of [`Self::least`]; `M` (else 0) only `WITH_MOMENT`.
+    fn search<const WITH_MOMENT: bool>(&self, a: &Matrix2<f64>) -> (f64, Matrix2<f64>) {
         let m = self.points.len() - 1;
         let mut cost = vec![f64::INFINITY; m + 1];
         let mut moment = vec![Matrix2::zeros(); m + 1];
@@ -361,7 +372,7 @@ impl OrderGrid {
                     }
                 }
                 next[j] = v;
-                if v.is_finite() {
+                if WITH_MOMENT && v.is_finite() {
                     let dr = self.points[j] - self.points[from];
                     next_moment[j] = moment[from] + Matrix2::from_columns(&[dr * c, -dr * s]);
                 }
