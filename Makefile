@@ -26,16 +26,14 @@ demo: setup
 	$(BIN) demo --scenario test1 --controller off,drc --link rsi --realtime
 	@echo "plots, CSV time series, a synthetic recording, its overlays and the closed-loop demo in $(OUT)/"
 
-# fmt and clippy first (cheap, and they fail fast); clippy and the benches build in the test
-# profile and with the workspace's features, and build scripts have their debuginfo stated
-# (Cargo.toml, [profile.dev.build-override]), so clippy, the tests and the benches share one
-# run of OpenCV's build script (bindgen and the C++ wrapper). Check that they still do with
-# `cargo clean; make test`: the test build must not print `Compiling opencv-binding-generator`.
+# fmt first (cheap, fails fast); then scripts/test.sh builds the tests and the benches with
+# clippy as the workspace crates' compiler wrapper, so the lints (-D warnings) cost no second
+# pass over the dependencies, and runs the tests. Build scripts have their debuginfo stated
+# (Cargo.toml, [profile.dev.build-override]), so the tests and the benches share one run of
+# OpenCV's build script (bindgen and the C++ wrapper). Check that they still do with
+# `cargo clean; make test`: it must print `Compiling opencv-binding-generator` only once.
 test: setup
-	$(CARGO) fmt --all --check
-	$(CARGO) clippy --workspace --all-targets --profile test -- -D warnings
-	$(CARGO) test --workspace
-	$(CARGO) test --workspace --benches --no-run
+	CARGO=$(CARGO) bash scripts/test.sh
 
 bench: setup
 	$(CARGO) bench -p craneswing-benches
