@@ -256,18 +256,18 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     let mut md = format!(
         "\n## Random paths ({n} seeded cases)\n\n`craneswing_control::random`: 2–5 segments of 0.05–1.5 m at 0.03–0.3 m/s, cables 0.3–3 m, the controller's length up to ±15 % off, 1–3 frames of latency, 0–2 mrad of noise. Seeds {}; run one again, with plots: `craneswing simulate --scenario random-<seed> --out DIR`. {}\n\n",
         match (rows.first(), rows.last()) {
-            (Some(a), Some(b)) => format!("{}–{}", a.case.seed, b.case.seed),
+            (Some(a), Some(b)) => format!("{}–{}", a.runs.case.seed, b.runs.case.seed),
             _ => "none".to_string(),
         },
-        match rows.first().and_then(|r| r.replan_delay) {
+        match rows.first().and_then(|r| r.runs.replan_delay) {
             Some(d) => format!("drc-plus's replans were put in force {d} s after they were asked for, as a live loop's planner thread returns them (`--replan-delay {d}`)."),
             None => "drc-plus's replans were solved in place (a live loop solves them on a thread of its own: `--replan-delay` runs them late).".to_string(),
         }
     );
-    if let Some(k) = rows.first().map(|r| r.noise_seed).filter(|k| *k != 0) {
+    if let Some(k) = rows.first().map(|r| r.runs.noise_seed).filter(|k| *k != 0) {
         md.push_str(&format!("The sensor noise was drawn with `--noise-seed {k}` (XORed into each case's sensor seed; run one again with `--scenario random-<seed> --noise-seed {k}`).\n\n"));
     }
-    let verdicts: Vec<_> = rows.iter().map(|r| r.verdict()).collect();
+    let verdicts: Vec<_> = rows.iter().map(|r| r.runs.verdict()).collect();
     let count = |f: &dyn Fn(&craneswing_control::sweep::Verdict) -> bool| verdicts.iter().filter(|v| f(v)).count();
     md.push_str("| drc-plus keeps | cases |\n|---|---|\n");
     md.push_str(&format!("| max swing ≤ off's and drc's | {} / {n} |\n", count(&|v| v.max_swing)));
@@ -277,7 +277,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     md.push_str(&format!("| residual ≤ 0.3° | {} / {n} |\n", count(&|v| v.residual_goal)));
     md.push_str(&format!(
         "| (the guard handed over to plain DRC) | {} / {n} |\n",
-        rows.iter().filter(|r| r.fell_back()).count()
+        rows.iter().filter(|r| r.runs.fell_back()).count()
     ));
     // " (seed 4)", " (seeds 4, 105)", or nothing.
     let seeds_in_parens = |seeds: &[String]| match seeds {
@@ -286,7 +286,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
         _ => format!(" (seeds {})", seeds.join(", ")),
     };
     let unreachable: Vec<String> =
-        rows.iter().filter(|r| !r.goal_reachable_in_time()).map(|r| r.case.seed.to_string()).collect();
+        rows.iter().filter(|r| !r.goal_reachable_in_time()).map(|r| r.runs.case.seed.to_string()).collect();
     md.push_str(&format!(
         "\nNo law on the path, whatever the controller, can leave ≤ 0.3° and end within 2× the plan on {} of the {n} cases{}: the least residual any law leaves by then (`craneswing_control::bound`, from the linear pendulum alone) is above the goal. There the two properties conflict.\n",
         unreachable.len(),
@@ -296,7 +296,7 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     let forward_only: Vec<String> = rows
         .iter()
         .filter(|r| r.goal_reachable_in_time() && !r.goal_reachable_forward_in_time())
-        .map(|r| r.case.seed.to_string())
+        .map(|r| r.runs.case.seed.to_string())
         .collect();
     md.push_str(&match forward_only.len() {
         0 => "\nLaws that only move forward along the path (as drc-plus plans them: dwells and slow-downs) are ruled out on no other case.\n".to_string(),
@@ -315,14 +315,15 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
         format!("{:.3} / {:.3} / {:.3}", q(0.5), q(0.9), v[v.len() - 1])
     };
     let res = |m: &Metrics| m.residual_peak_rad.map_or(f64::INFINITY, |r| r * deg);
-    let comp = |m: &Metrics, r: &RandomRow| m.completion_s.map_or(f64::INFINITY, |c| c / r.case.scenario.plan_end());
+    let comp =
+        |m: &Metrics, r: &RandomRow| m.completion_s.map_or(f64::INFINITY, |c| c / r.runs.case.scenario.plan_end());
     md.push_str("\n| median / 90 % / worst | off | drc | drc-plus |\n|---|---|---|---|\n");
     let line = |name: &str, f: &dyn Fn(&RandomRow, &Metrics) -> f64| {
         format!(
             "| {name} | {} | {} | {} |\n",
-            quantiles(rows.iter().map(|r| f(r, &r.off)).collect()),
-            quantiles(rows.iter().map(|r| f(r, &r.drc)).collect()),
-            quantiles(rows.iter().map(|r| f(r, &r.plus)).collect())
+            quantiles(rows.iter().map(|r| f(r, &r.runs.off)).collect()),
+            quantiles(rows.iter().map(|r| f(r, &r.runs.drc)).collect()),
+            quantiles(rows.iter().map(|r| f(r, &r.runs.plus)).collect())
         )
     };
     md.push_str(&line("residual (deg)", &|_, m| res(m)));
@@ -331,26 +332,26 @@ pub fn random_study_markdown(rows: &[RandomRow]) -> String {
     md.push_str(&line("path deviation (mm)", &|_, m| m.path_dev_m * 1e3));
     md.push_str("\n| seed | segments | plan (s) | axis speed (m/s) | cable (m) | length error | residual off / drc / plus (deg) | least any law leaves by 2× (deg) | max off / drc / plus (deg) | plus completion (× plan) | drc-plus keeps |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (r, v) in rows.iter().zip(&verdicts) {
-        let sc = &r.case.scenario;
+        let sc = &r.runs.case.scenario;
         let segments = match &sc.path {
             craneswing_control::PlannedPath::Polyline(p) => p.points().len() - 1,
             craneswing_control::PlannedPath::FigureEight(_) => 0,
         };
         md.push_str(&format!(
             "| {} | {segments} | {:.1} | {:.3} | {:.2} | {:+.1} % | {:.3} / {:.3} / {:.3} | {} | {:.3} / {:.3} / {:.3} | {:.2} | {} |\n",
-            r.case.seed,
+            r.runs.case.seed,
             sc.plan_end(),
-            r.case.axis_speed,
+            r.runs.case.axis_speed,
             sc.plant.cable_length,
-            100.0 * r.case.length_error,
-            res(&r.off),
-            res(&r.drc),
-            res(&r.plus),
+            100.0 * r.runs.case.length_error,
+            res(&r.runs.off),
+            res(&r.runs.drc),
+            res(&r.runs.plus),
             r.least_residual_by_limit.map_or("none ends".to_string(), |b| format!("{:.3}", b * deg)),
-            r.off.max_swing_rad * deg,
-            r.drc.max_swing_rad * deg,
-            r.plus.max_swing_rad * deg,
-            comp(&r.plus, r),
+            r.runs.off.max_swing_rad * deg,
+            r.runs.drc.max_swing_rad * deg,
+            r.runs.plus.max_swing_rad * deg,
+            comp(&r.runs.plus, r),
             if v.all() { "all".to_string() } else { format!("all but {}", v.failed().join(", ")) }
         ));
     }
@@ -366,19 +367,21 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
     let mut csv = String::from("seed,segments,plan_s,axis_speed,cable_length_m,length_error,latency_frames,noise_rad,controller,max_swing_rad,residual_peak_rad,completion_s,path_dev_m,fell_back,replan_delay_s,noise_seed,least_residual_by_limit_rad,least_residual_forward_by_limit_rad\n");
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.6e}"));
     for r in rows {
-        let sc = &r.case.scenario;
+        let sc = &r.runs.case.scenario;
         let segments = match &sc.path {
             craneswing_control::PlannedPath::Polyline(p) => p.points().len() - 1,
             craneswing_control::PlannedPath::FigureEight(_) => 0,
         };
-        for (c, m) in [(Controller::Off, &r.off), (Controller::Drc, &r.drc), (Controller::DrcPlus, &r.plus)] {
+        for (c, m) in
+            [(Controller::Off, &r.runs.off), (Controller::Drc, &r.runs.drc), (Controller::DrcPlus, &r.runs.plus)]
+        {
             csv.push_str(&format!(
                 "{},{segments},{:.4},{:.5},{:.4},{:.5},{},{:.3e},{},{:.6e},{},{},{:.6e},{},{},{},{},{}\n",
-                r.case.seed,
+                r.runs.case.seed,
                 sc.plan_end(),
-                r.case.axis_speed,
+                r.runs.case.axis_speed,
                 sc.plant.cable_length,
-                r.case.length_error,
+                r.runs.case.length_error,
                 sc.sensor.latency_samples,
                 sc.sensor.noise_std,
                 c.name(),
@@ -386,13 +389,13 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
                 opt(m.residual_peak_rad),
                 opt(m.completion_s),
                 m.path_dev_m,
-                c == Controller::DrcPlus && r.fell_back(),
+                c == Controller::DrcPlus && r.runs.fell_back(),
                 if c == Controller::DrcPlus {
-                    r.replan_delay.map_or(String::new(), |d| d.to_string())
+                    r.runs.replan_delay.map_or(String::new(), |d| d.to_string())
                 } else {
                     String::new()
                 },
-                r.noise_seed,
+                r.runs.noise_seed,
                 opt(r.least_residual_by_limit),
                 opt(r.least_residual_forward_by_limit)
             ));
@@ -415,9 +418,9 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
     let sorted = |f: &dyn Fn(&RandomRow, &Metrics) -> f64| -> Vec<crate::plot::Series> {
         let pick = |c: Controller, r: &RandomRow| -> f64 {
             match c {
-                Controller::Off => f(r, &r.off),
-                Controller::Drc => f(r, &r.drc),
-                _ => f(r, &r.plus),
+                Controller::Off => f(r, &r.runs.off),
+                Controller::Drc => f(r, &r.runs.drc),
+                _ => f(r, &r.runs.plus),
             }
         };
         [Controller::Off, Controller::Drc, Controller::DrcPlus]
@@ -452,7 +455,7 @@ pub fn write_random_study(rows: &[RandomRow], dir: &Path) -> Result<Vec<std::pat
             panel(
                 "completion",
                 "× plan",
-                sorted(&|r, m| m.completion_s.unwrap_or(f64::NAN) / r.case.scenario.plan_end()),
+                sorted(&|r, m| m.completion_s.unwrap_or(f64::NAN) / r.runs.case.scenario.plan_end()),
             ),
             panel("path deviation", "mm", sorted(&|_, m| m.path_dev_m * 1e3)),
         ],

@@ -138,7 +138,7 @@ pub const RESIDUAL_GOAL_RAD: f64 = 0.3 * std::f64::consts::PI / 180.0;
 
 /// One case of the random-path study: what was drawn, and `off`, `drc` and `drc-plus` on it.
 #[derive(Debug, Clone)]
-pub struct RandomRow {
+pub struct RandomRuns {
     /// The case.
     pub case: crate::random::RandomCase,
     /// The plan alone.
@@ -155,6 +155,16 @@ pub struct RandomRow {
     /// XORed into the case's sensor noise seed ([`Scenario::with_noise_seed`]; 0: the case
     /// as generated).
     pub noise_seed: u64,
+}
+
+/// A row of the random-path study: the runs, and the least residual any law could leave
+/// ([`crate::bound`]), so that a miss no controller could avoid is told from a fault. The
+/// bound is apart from [`RandomRuns`] since only the study reports it, and it is not cheap:
+/// 12 s of CPU on seeds 0–11, against 0.3 s for their `off` and `drc` runs (2026-12-25).
+#[derive(Debug, Clone)]
+pub struct RandomRow {
+    /// The case and its runs.
+    pub runs: RandomRuns,
     /// The least residual (rad) any law on the path can leave if it ends by
     /// [`COMPLETION_LIMIT`] × the plan ([`crate::bound::least_residual_of`]), whatever the
     /// controller; `None` only if no law reaches the end by then.
@@ -201,7 +211,7 @@ impl Verdict {
     }
 }
 
-impl RandomRow {
+impl RandomRuns {
     /// The properties this case keeps.
     pub fn verdict(&self) -> Verdict {
         let res = |m: &Metrics| m.residual_peak_rad.unwrap_or(f64::INFINITY);
@@ -215,6 +225,13 @@ impl RandomRow {
         }
     }
 
+    /// Whether drc-plus's guard handed over to plain DRC's law in this run.
+    pub fn fell_back(&self) -> bool {
+        self.events.iter().any(|e| matches!(e, crate::plus::PlusEvent::FellBack { .. }))
+    }
+}
+
+impl RandomRow {
     /// Whether some law on the path could keep both the completion limit and the residual
     /// goal: false where [`RandomRow::least_residual_by_limit`] is above the goal, so that no
     /// controller can (the two properties conflict on this case).
@@ -226,11 +243,6 @@ impl RandomRow {
     /// limit and the residual goal ([`RandomRow::least_residual_forward_by_limit`]).
     pub fn goal_reachable_forward_in_time(&self) -> bool {
         self.least_residual_forward_by_limit.is_some_and(|b| b <= RESIDUAL_GOAL_RAD)
-    }
-
-    /// Whether drc-plus's guard handed over to plain DRC's law in this run.
-    pub fn fell_back(&self) -> bool {
-        self.events.iter().any(|e| matches!(e, crate::plus::PlusEvent::FellBack { .. }))
     }
 }
 
@@ -254,26 +266,23 @@ pub fn random_study(
 
 /// `off`, `drc` and `drc-plus` on the random case of `seed`, drc-plus's replans returned
 /// `replan_delay` s late (`None`: solved in place), the sensor noise drawn with `noise_seed`
-/// (0: as the case was generated).
+/// (0: as the case was generated), and the case's bound ([`RandomRow`]).
 pub fn random_row(seed: u64, replan_delay: Option<f64>, noise_seed: u64) -> Result<RandomRow> {
+    let runs = random_runs(seed, replan_delay, noise_seed)?;
+    let sc = &runs.case.scenario;
+    let limit = COMPLETION_LIMIT * sc.plan_end();
+    let least_residual_by_limit = crate::bound::least_residual_of(sc, limit);
+    let least_residual_forward_by_limit = crate::bound::least_residual_forward_of(sc, limit);
+    Ok(RandomRow { runs, least_residual_by_limit, least_residual_forward_by_limit })
+}
+
+/// [`random_row`]'s runs alone, without the bound.
+pub fn random_runs(seed: u64, replan_delay: Option<f64>, noise_seed: u64) -> Result<RandomRuns> {
     let mut case = crate::random::random_case(seed);
     case.scenario = case.scenario.with_noise_seed(noise_seed);
     let sc = &case.scenario;
     let off = simulate(sc, Controller::Off)?.metrics;
     let drc = simulate(sc, Controller::Drc)?.metrics;
     let run = crate::sim::simulate_with_progress(sc, Controller::DrcPlus, replan_delay, &mut |_, _| {})?;
-    let limit = COMPLETION_LIMIT * sc.plan_end();
-    let least_residual_by_limit = crate::bound::least_residual_of(sc, limit);
-    let least_residual_forward_by_limit = crate::bound::least_residual_forward_of(sc, limit);
-    Ok(RandomRow {
-        off,
-        drc,
-        plus: run.metrics,
-        events: run.plus_events,
-        case,
-        replan_delay,
-        noise_seed,
-        least_residual_by_limit,
-        least_residual_forward_by_limit,
-    })
+    Ok(RandomRuns { off, drc, plus: run.metrics, events: run.plus_events, case, replan_delay, noise_seed })
 }

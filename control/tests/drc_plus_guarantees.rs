@@ -3,7 +3,7 @@
 //! drc-plus must never end worse than `off` or `drc`.
 
 use craneswing_control::plus::{FallbackReason, PlusEvent, GUARD_COMPLETION_CAP};
-use craneswing_control::sweep::{random_row, RandomRow};
+use craneswing_control::sweep::{random_runs, RandomRuns};
 use craneswing_control::{simulate, Controller, PlannedPath, Polyline, Scenario};
 use nalgebra::Vector2;
 
@@ -45,7 +45,7 @@ fn a_long_slow_move_does_not_identify_a_wrong_cable_length() {
     assert!(p <= o.min(d), "residual {p} vs off {o}, drc {d}");
 }
 
-fn describe(r: &RandomRow) -> String {
+fn describe(r: &RandomRuns) -> String {
     let deg = |v: Option<f64>| v.map_or(f64::NAN, f64::to_degrees);
     format!(
         "{}\n    {:?}\n    residual off {:.3}° drc {:.3}° plus {:.3}°; max off {:.3}° drc {:.3}° plus {:.3}°; path dev off {:.3} plus {:.3} mm; completion {:?} s (plan {:.2} s); events {:?}",
@@ -73,7 +73,7 @@ fn describe(r: &RandomRow) -> String {
 ///   or where the law would swing more than plain DRC in the believed model, the guard
 ///   hands the run to the plan alone or to plain DRC before the start, and the metrics are
 ///   exactly theirs.
-fn hard_properties(r: &RandomRow) -> Result<(), String> {
+fn hard_properties(r: &RandomRuns) -> Result<(), String> {
     let v = r.verdict();
     let handed = r.events.iter().find_map(|e| match e {
         PlusEvent::FellBack { reason: FallbackReason::Completion { off, .. }, l, .. } if *l < 0.0 => Some(*off),
@@ -97,15 +97,15 @@ fn hard_properties(r: &RandomRow) -> Result<(), String> {
 
 /// The family's cases for `seeds`, simulated on all cores, drc-plus's replans put in force
 /// `replan_delay` s after they are asked for (`None`: solved in place).
-fn rows(seeds: std::ops::Range<u64>, replan_delay: Option<f64>) -> Vec<RandomRow> {
+fn rows(seeds: std::ops::Range<u64>, replan_delay: Option<f64>) -> Vec<RandomRuns> {
     let seeds: Vec<u64> = seeds.collect();
     let workers = std::thread::available_parallelism().map_or(2, |n| n.get()).min(seeds.len().max(1));
-    let mut out: Vec<RandomRow> = std::thread::scope(|scope| {
+    let mut out: Vec<RandomRuns> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let mine: Vec<u64> = seeds.iter().copied().skip(w).step_by(workers).collect();
                 scope.spawn(move || {
-                    mine.into_iter().map(|s| random_row(s, replan_delay, 0).unwrap()).collect::<Vec<_>>()
+                    mine.into_iter().map(|s| random_runs(s, replan_delay, 0).unwrap()).collect::<Vec<_>>()
                 })
             })
             .collect();
@@ -139,7 +139,7 @@ fn assert_family(replan_delay: Option<f64>, (completion, goal): (usize, usize)) 
     let all = rows(0..CASES, replan_delay);
     let bad: Vec<String> = all.iter().filter_map(|r| hard_properties(r).err()).collect();
     assert!(bad.is_empty(), "{} of {} cases fail:\n{}", bad.len(), all.len(), bad.join("\n"));
-    let count = |f: &dyn Fn(&RandomRow) -> bool| all.iter().filter(|r| f(r)).count();
+    let count = |f: &dyn Fn(&RandomRuns) -> bool| all.iter().filter(|r| f(r)).count();
     let (completion_ok, goal_ok) = (count(&|r| r.verdict().completion), count(&|r| r.verdict().residual_goal));
     assert!(completion_ok >= completion && goal_ok >= goal, "completion {completion_ok}, 0.3° {goal_ok} of {CASES}");
 }
@@ -282,7 +282,7 @@ fn the_guard_leaves_an_obstacle_to_drc_on_the_deviation() {
 fn a_well_excited_estimate_two_percent_off_is_adopted() {
     let case = craneswing_control::random::random_case(75);
     let truth = case.scenario.plant.cable_length;
-    let r = random_row(75, None, 0).unwrap();
+    let r = random_runs(75, None, 0).unwrap();
     let adopted = identified(&r.events);
     assert!(adopted.iter().any(|(h, _)| (h / truth - 1.0).abs() < 0.02), "{adopted:?} (true {truth} m)");
     assert!(r.verdict().all(), "{}", describe(&r));
@@ -299,7 +299,7 @@ fn a_well_excited_estimate_two_percent_off_is_adopted() {
 /// sensor's DRC swings less on the way in the model, and holds the law to that.
 #[test]
 fn a_move_too_short_to_cancel_pauses_where_that_beats_off_and_drc() {
-    let r = random_row(59, None, 0).unwrap();
+    let r = random_runs(59, None, 0).unwrap();
     assert!(!r.events.iter().any(|e| matches!(e, PlusEvent::FellBack { .. })), "{}", describe(&r));
     let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
     assert!(res(&r.plus) <= 0.7 * res(&r.off).min(res(&r.drc)), "{}", describe(&r));
@@ -315,7 +315,7 @@ fn a_move_too_short_to_cancel_pauses_where_that_beats_off_and_drc() {
 /// over the band now runs there too. Measured: 2.04° max and residual, 2.22 s (2.5×).
 #[test]
 fn a_law_that_would_swing_more_than_plain_drc_gives_way_to_one_that_cancels_in_part() {
-    let r = random_row(157, None, 0).unwrap();
+    let r = random_runs(157, None, 0).unwrap();
     assert!(r.events.iter().any(|e| matches!(e, PlusEvent::Partial { .. })), "{}", describe(&r));
     let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
     assert!(res(&r.plus) <= res(&r.off).min(res(&r.drc)), "{}", describe(&r));
@@ -330,7 +330,7 @@ fn a_law_that_would_swing_more_than_plain_drc_gives_way_to_one_that_cancels_in_p
 /// both over the band runs. Measured: 2.335° max, 0.323° left, 6.155 s (2.001×).
 #[test]
 fn a_first_law_that_hugs_plain_drcs_peak_is_not_started() {
-    let r = random_row(388, None, 0).unwrap();
+    let r = random_runs(388, None, 0).unwrap();
     assert!(r.events.iter().any(|e| matches!(e, PlusEvent::Partial { .. })), "{}", describe(&r));
     assert!(r.plus.max_swing_rad <= 0.8 * r.off.max_swing_rad.min(r.drc.max_swing_rad), "{}", describe(&r));
     let res = |m: &craneswing_control::Metrics| m.residual_peak_rad.unwrap();
