@@ -456,20 +456,42 @@ const PROPERTY_SEED: u64 = 1;
 /// alone took 19–85 s, and this file 35–152 s of `make test` (2026-12-25): CI time and
 /// failures were luck. From a fixed seed both are reproducible.
 fn config() -> ProptestConfig {
-    let mut config = ProptestConfig::with_cases(12);
+    config_from(PROPERTY_SEED, 12)
+}
+
+/// `cases` cases drawn from `seed` (or from `PROPTEST_RNG_SEED`, as [`config`]).
+fn config_from(seed: u64, cases: u32) -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(cases);
     if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
-        config.rng_seed = proptest::test_runner::RngSeed::Fixed(PROPERTY_SEED);
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(seed);
     }
     config
 }
 
+/// The planned law's twelve cases as two properties of six, from [`PROPERTY_SEED`] and
+/// the seed after it, so that the test threads share them. Twelve from one seed took 53 s
+/// on one core, the file 74 s; as two, 18 s and 11 s, the file 52 s (2026-12-25; the first
+/// seed's later six held its slowest paths).
+const PLANNED_HALF: u32 = 6;
+
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(config_from(PROPERTY_SEED, PLANNED_HALF))]
     #[test]
     fn drc_plus_references_lie_on_the_path_with_the_planned_law(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
         references_lie_on_the_path(path, theta0, PlusTimeLaw::Planned)?;
     }
+}
 
+proptest! {
+    #![proptest_config(config_from(PROPERTY_SEED + 1, PLANNED_HALF))]
+    #[test]
+    fn drc_plus_references_lie_on_the_path_with_the_planned_law_second_half(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
+        references_lie_on_the_path(path, theta0, PlusTimeLaw::Planned)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
     #[test]
     fn drc_plus_references_lie_on_the_path_with_the_shaped_law(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
         references_lie_on_the_path(path, theta0, PlusTimeLaw::Shaped)?;
