@@ -4,10 +4,12 @@
 # Clippy runs as the workspace's rustc wrapper (RUSTC_WORKSPACE_WRAPPER=clippy-driver) inside
 # the test build itself, as `cargo clippy` does: the six workspace crates are linted while
 # they are compiled for the tests and the benches, and the dependencies are built once, for
-# the tests only. A separate `cargo clippy` checked every dependency a second time (about
-# 48 s of a 2-core run, 2026-12-25). The lints still fail the build on any warning, in every
-# target, `#[cfg(test)]` code included. Where no clippy-driver is installed (Debian's own
+# the tests only. A separate `cargo clippy` checked every dependency a second time (58 s
+# after the test build on a 2-core VM, 2026-12-25). The lints still fail the build on any
+# warning, in every target, `#[cfg(test)]` code included. Where no clippy-driver is installed (Debian's own
 # cargo), the lints run as a separate `cargo clippy`, or are skipped with a warning.
+# A plain `cargo test` afterwards builds the workspace crates once more, beside these (the
+# wrapper is part of their hash), never the dependencies.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CARGO=${CARGO:-cargo}
