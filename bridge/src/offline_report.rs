@@ -51,102 +51,105 @@ pub fn write_offline_plot(path: &Path, rows: &[AngleRow], spectra: &[Option<Spec
     }
     let pad = 0.08 * (y1 - y0);
     let (y0, y1) = (y0 - pad, y1 + pad);
-    let root = BitMapBackend::new(path, (1200, 840)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| perr(e.to_string()))?;
-    let (top, bottom) = root.split_vertically(440);
-    let valid = rows.iter().filter(|r| r.valid).count();
-    let mut chart = ChartBuilder::on(&top)
-        .caption(
-            format!("swing: {valid} of {} samples valid (invalid: red marks on the axis)", rows.len()),
-            ("sans-serif", 22),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(t0..t1, y0..y1)
-        .map_err(|e| perr(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("theta (deg)")
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| perr(e.to_string()))?;
-    for (pts, label, color) in [(&sx, "theta_X", RGBColor(200, 30, 30)), (&sy, "theta_Y", RGBColor(30, 90, 200))] {
-        if pts.is_empty() {
-            continue;
+    let mut canvas = crate::plot::Canvas::new((1200, 840));
+    {
+        let root = canvas.root();
+        root.fill(&WHITE).map_err(|e| perr(e.to_string()))?;
+        let (top, bottom) = root.split_vertically(440);
+        let valid = rows.iter().filter(|r| r.valid).count();
+        let mut chart = ChartBuilder::on(&top)
+            .caption(
+                format!("swing: {valid} of {} samples valid (invalid: red marks on the axis)", rows.len()),
+                ("sans-serif", 22),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(t0..t1, y0..y1)
+            .map_err(|e| perr(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("theta (deg)")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| perr(e.to_string()))?;
+        for (pts, label, color) in [(&sx, "theta_X", RGBColor(200, 30, 30)), (&sy, "theta_Y", RGBColor(30, 90, 200))] {
+            if pts.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new(*p, 2, color.filled())))
+                .map_err(|e| perr(e.to_string()))?
+                .label(label)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+        }
+        let mark = y0 + 0.02 * (y1 - y0);
+        chart
+            .draw_series(invalid.iter().map(|t| Cross::new((*t, mark), 4, RED.stroke_width(2))))
+            .map_err(|e| perr(e.to_string()))?
+            .label("invalid (valid = 0)")
+            .legend(|(x, y)| Cross::new((x + 10, y), 4, RED.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(|e| perr(e.to_string()))?;
+        // Spectrum.
+        let f_max = spectra.iter().flatten().filter_map(|s| s.points.last().map(|p| p.0)).fold(0.0, f64::max);
+        let f_max = if f_max > 0.0 { f_max.min(5.0) } else { 5.0 };
+        let peak = swing_frequency(spectra);
+        let title = match peak {
+            Some((f, axis, frac)) => format!(
+                "spectrum (Lomb-Scargle): dominant {f:.3} Hz on theta_{}, explains {:.0} %",
+                axis.to_uppercase(),
+                frac * 100.0
+            ),
+            None => "spectrum (Lomb-Scargle): no clear oscillation".to_string(),
+        };
+        let mut chart = ChartBuilder::on(&bottom)
+            .caption(title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..f_max, 0.0..1.05)
+            .map_err(|e| perr(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("f (Hz)")
+            .y_desc("variance explained")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| perr(e.to_string()))?;
+        for (s, label, color) in spectra
+            .iter()
+            .zip([("theta_X", RGBColor(200, 30, 30)), ("theta_Y", RGBColor(30, 90, 200))])
+            .filter_map(|(s, (l, c))| Some((s.as_ref()?, l, c)))
+        {
+            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0 <= f_max).collect();
+            chart
+                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                .map_err(|e| perr(e.to_string()))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+        }
+        if let Some((f, _, _)) = peak {
+            chart
+                .draw_series(LineSeries::new(vec![(f, 0.0), (f, 1.05)], BLACK.stroke_width(1)))
+                .map_err(|e| perr(e.to_string()))?
+                .label(format!("{f:.3} Hz"))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
         }
         chart
-            .draw_series(pts.iter().map(|p| Circle::new(*p, 2, color.filled())))
-            .map_err(|e| perr(e.to_string()))?
-            .label(label)
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(|e| perr(e.to_string()))?;
+        root.present().map_err(|e| perr(e.to_string()))?;
     }
-    let mark = y0 + 0.02 * (y1 - y0);
-    chart
-        .draw_series(invalid.iter().map(|t| Cross::new((*t, mark), 4, RED.stroke_width(2))))
-        .map_err(|e| perr(e.to_string()))?
-        .label("invalid (valid = 0)")
-        .legend(|(x, y)| Cross::new((x + 10, y), 4, RED.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|e| perr(e.to_string()))?;
-    // Spectrum.
-    let f_max = spectra.iter().flatten().filter_map(|s| s.points.last().map(|p| p.0)).fold(0.0, f64::max);
-    let f_max = if f_max > 0.0 { f_max.min(5.0) } else { 5.0 };
-    let peak = swing_frequency(spectra);
-    let title = match peak {
-        Some((f, axis, frac)) => format!(
-            "spectrum (Lomb-Scargle): dominant {f:.3} Hz on theta_{}, explains {:.0} %",
-            axis.to_uppercase(),
-            frac * 100.0
-        ),
-        None => "spectrum (Lomb-Scargle): no clear oscillation".to_string(),
-    };
-    let mut chart = ChartBuilder::on(&bottom)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..f_max, 0.0..1.05)
-        .map_err(|e| perr(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("f (Hz)")
-        .y_desc("variance explained")
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| perr(e.to_string()))?;
-    for (s, label, color) in spectra
-        .iter()
-        .zip([("theta_X", RGBColor(200, 30, 30)), ("theta_Y", RGBColor(30, 90, 200))])
-        .filter_map(|(s, (l, c))| Some((s.as_ref()?, l, c)))
-    {
-        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0 <= f_max).collect();
-        chart
-            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-            .map_err(|e| perr(e.to_string()))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
-    }
-    if let Some((f, _, _)) = peak {
-        chart
-            .draw_series(LineSeries::new(vec![(f, 0.0), (f, 1.05)], BLACK.stroke_width(1)))
-            .map_err(|e| perr(e.to_string()))?
-            .label(format!("{f:.3} Hz"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|e| perr(e.to_string()))?;
-    root.present().map_err(|e| perr(e.to_string()))?;
-    Ok(())
+    canvas.save(path).map_err(perr)
 }

@@ -79,57 +79,95 @@ fn bounds(series: &[Series]) -> ((f64, f64), (f64, f64)) {
     (pad(x0, x1), pad(y0, y1))
 }
 
+/// A white RGB picture plotters draws into, written as PNG by the `image` crate the rest of
+/// the bridge uses. Plotters' own file writer (`bitmap_encoder`) would build a second,
+/// older `image` (0.24) with its codecs: about 27 s of CPU in a clean test build
+/// (2026-12-25). PNG only, which is all the plots are.
+pub(crate) struct Canvas {
+    rgb: Vec<u8>,
+    size: (u32, u32),
+}
+
+impl Canvas {
+    /// A canvas of `size` (width, height) pixels.
+    pub(crate) fn new(size: (u32, u32)) -> Self {
+        Self { rgb: vec![255; 3 * size.0 as usize * size.1 as usize], size }
+    }
+
+    /// The drawing area over the whole canvas (every area split from it and every chart on
+    /// it borrow the canvas until they go out of scope, before [`Self::save`]).
+    pub(crate) fn root(&mut self) -> DrawingArea<BitMapBackend<'_>, plotters::coord::Shift> {
+        BitMapBackend::with_buffer(&mut self.rgb, self.size).into_drawing_area()
+    }
+
+    /// Write the picture to `path` as PNG.
+    pub(crate) fn save(&self, path: &Path) -> std::result::Result<(), String> {
+        image::save_buffer_with_format(
+            path,
+            &self.rgb,
+            self.size.0,
+            self.size.1,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| e.to_string())
+    }
+}
+
 /// Draw panels stacked vertically into one PNG.
 pub fn draw_panels(path: &Path, panels: &[Panel]) -> Result<()> {
     let perr = |message: String| BridgeError::Plot { path: path.to_path_buf(), message };
     ensure_font().map_err(perr)?;
     let height = 420 * panels.len() as u32;
     let width = if panels.iter().all(|p| p.equal_axes) { 900 } else { 1200 };
-    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| perr(e.to_string()))?;
-    let areas = root.split_evenly((panels.len(), 1));
-    for (panel, area) in panels.iter().zip(areas.iter()) {
-        let ((mut x0, mut x1), (mut y0, mut y1)) = bounds(&panel.series);
-        if panel.equal_axes {
-            let (w, h) = (x1 - x0, y1 - y0);
-            let s = w.max(h);
-            let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-            (x0, x1, y0, y1) = (cx - s / 2.0, cx + s / 2.0, cy - s / 2.0, cy + s / 2.0);
-        }
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| perr(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc(&panel.x_label)
-            .y_desc(&panel.y_label)
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| perr(e.to_string()))?;
-        for s in &panel.series {
-            let color = s.color;
-            let pts: Vec<(f64, f64)> =
-                s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    let mut canvas = Canvas::new((width, height));
+    {
+        let root = canvas.root();
+        root.fill(&WHITE).map_err(|e| perr(e.to_string()))?;
+        let areas = root.split_evenly((panels.len(), 1));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            let ((mut x0, mut x1), (mut y0, mut y1)) = bounds(&panel.series);
+            if panel.equal_axes {
+                let (w, h) = (x1 - x0, y1 - y0);
+                let s = w.max(h);
+                let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+                (x0, x1, y0, y1) = (cx - s / 2.0, cx + s / 2.0, cy - s / 2.0, cy + s / 2.0);
+            }
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, ("sans-serif", 22))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(|e| perr(e.to_string()))?;
             chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                .map_err(|e| perr(e.to_string()))?
-                .label(&s.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+                .configure_mesh()
+                .x_desc(&panel.x_label)
+                .y_desc(&panel.y_label)
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| perr(e.to_string()))?;
+            for s in &panel.series {
+                let color = s.color;
+                let pts: Vec<(f64, f64)> =
+                    s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+                chart
+                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .map_err(|e| perr(e.to_string()))?
+                    .label(&s.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()
+                .map_err(|e| perr(e.to_string()))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(|e| perr(e.to_string()))?;
+        root.present().map_err(|e| perr(e.to_string()))?;
     }
-    root.present().map_err(|e| perr(e.to_string()))?;
-    Ok(())
+    canvas.save(path).map_err(perr)
 }
 
 /// Colour of a controller's lines, fixed so that figures are comparable.
