@@ -456,15 +456,20 @@ const PROPERTY_SEED: u64 = 1;
 /// alone took 19–85 s, and this file 35–152 s of `make test` (2026-12-25): CI time and
 /// failures were luck. From a fixed seed both are reproducible.
 fn config() -> ProptestConfig {
-    config_from(PROPERTY_SEED, 12)
+    config_from(0, 12)
 }
 
-/// `cases` cases drawn from `seed` (or from `PROPTEST_RNG_SEED`, as [`config`]).
-fn config_from(seed: u64, cases: u32) -> ProptestConfig {
+/// `cases` cases drawn from [`PROPERTY_SEED`] + `offset`, or from `PROPTEST_RNG_SEED` +
+/// `offset` when it is set, so that properties split in parts draw different cases there too.
+fn config_from(offset: u64, cases: u32) -> ProptestConfig {
+    use proptest::test_runner::RngSeed;
     let mut config = ProptestConfig::with_cases(cases);
-    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
-        config.rng_seed = proptest::test_runner::RngSeed::Fixed(seed);
-    }
+    // The default config holds `PROPTEST_RNG_SEED` as a fixed seed when it is set.
+    let base = match config.rng_seed {
+        RngSeed::Fixed(seed) if std::env::var_os("PROPTEST_RNG_SEED").is_some() => seed,
+        _ => PROPERTY_SEED,
+    };
+    config.rng_seed = RngSeed::Fixed(base.wrapping_add(offset));
     config
 }
 
@@ -475,7 +480,7 @@ fn config_from(seed: u64, cases: u32) -> ProptestConfig {
 const PLANNED_HALF: u32 = 6;
 
 proptest! {
-    #![proptest_config(config_from(PROPERTY_SEED, PLANNED_HALF))]
+    #![proptest_config(config_from(0, PLANNED_HALF))]
     #[test]
     fn drc_plus_references_lie_on_the_path_with_the_planned_law(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
         references_lie_on_the_path(path, theta0, PlusTimeLaw::Planned)?;
@@ -483,7 +488,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config_from(PROPERTY_SEED + 1, PLANNED_HALF))]
+    #![proptest_config(config_from(1, PLANNED_HALF))]
     #[test]
     fn drc_plus_references_lie_on_the_path_with_the_planned_law_second_half(path in polyline(), theta0 in (-0.1f64..0.1, -0.1f64..0.1)) {
         references_lie_on_the_path(path, theta0, PlusTimeLaw::Planned)?;
