@@ -27,7 +27,7 @@
 
 use crate::path::PlannedPath;
 use nalgebra::{DMatrix, DVector, Vector2, Vector4};
-use std::cell::RefCell;
+use std::cell::{Ref, RefCell};
 
 /// Path-parameter step (s) of the fine grid on which `V(ω)` is summed.
 const FINE_DL: f64 = 0.005;
@@ -805,6 +805,7 @@ impl TimeLaw {
             softness,
             hinge_weight: if hinge > 0.0 { hinge_weight * per_deg2 } else { 0.0 },
             hinge,
+            bases: RefCell::default(),
         };
         let quick = warm.is_some_and(|w| w.1);
         let warm_start: Option<Vec<f64>> = warm.map(|(w, _)| {
@@ -1114,6 +1115,23 @@ struct Sums {
     envelope_grad: Vec<f64>,
 }
 
+/// One frequency's sums with no dwell: each cell's term `b_k e^{−iω(mid_k − l0)}` (scaled),
+/// and their sums over the runs of cells between candidates (`runs[j]`: the cells after `j`
+/// candidates). A dwell only turns the terms after it, by `e^{−iωδ}`: with these, an
+/// evaluation takes one sine and cosine per candidate instead of one per cell (the phases
+/// were a quarter of drc-plus's time), and the frequencies without an envelope need only
+/// the runs.
+struct Basis {
+    wn: f64,
+    terms: Vec<Vector4<f64>>,
+    runs: Vec<Vector4<f64>>,
+}
+
+/// `z` (re x, im x, re y, im y) turned by `e^{iφ}`, given `(sin φ, cos φ)`.
+fn turned(z: &Vector4<f64>, (s, c): (f64, f64)) -> Vector4<f64> {
+    Vector4::new(z[0] * c - z[1] * s, z[0] * s + z[1] * c, z[2] * c - z[3] * s, z[2] * s + z[3] * c)
+}
+
 /// One planning problem: cells, dwell candidates with their lower bounds, the envelope
 /// weight, and the frequencies with the sum `p0` the law must cancel besides its own at
 /// each (scaled by the path length). The envelope is taken at `nominal`; `V = 0` is asked at
@@ -1131,6 +1149,8 @@ struct Problem<'a> {
     hinge_weight: f64,
     /// The hinge (scaled sums): only the envelope above it counts in that penalty.
     hinge: f64,
+    /// Per frequency, the sums' part that does not depend on the dwells ([`Problem::basis`]).
+    bases: RefCell<Vec<Basis>>,
 }
 
 impl Problem<'_> {
@@ -1145,23 +1165,72 @@ impl Problem<'_> {
         Eval { v, jac, envelope: nominal.envelope, envelope_grad: nominal.envelope_grad }
     }
 
+    /// The dwell-free part of the sums at ω = `wn`, computed at the first evaluation there.
+    fn basis(&self, wn: f64) -> Ref<'_, Basis> {
+        let found = self.bases.borrow().iter().position(|b| b.wn.to_bits() == wn.to_bits());
+        let i = found.unwrap_or_else(|| {
+            let (cells, candidates) = (self.cells, self.at);
+            let mut runs = vec![Vector4::zeros(); candidates.len() + 1];
+            let mut j = 0usize;
+            let terms = cells
+                .b
+                .iter()
+                .zip(&cells.mid)
+                .map(|(b, mid)| {
+                    while j < candidates.len() && candidates[j] <= *mid {
+                        j += 1;
+                    }
+                    let (s, c) = (-wn * (mid - cells.l0)).sin_cos();
+                    let t = Vector4::new(b.x * c, b.x * s, b.y * c, b.y * s) / cells.scale;
+                    runs[j] += t;
+                    t
+                })
+                .collect();
+            let mut bases = self.bases.borrow_mut();
+            bases.push(Basis { wn, terms, runs });
+            bases.len() - 1
+        });
+        Ref::map(self.bases.borrow(), |b| &b[i])
+    }
+
     /// The sums at ω = `wn`; the envelope and its gradient only `with_envelope` (else 0 and
-    /// empty: they are most of the cost after the phases).
+    /// empty, and `V` with its Jacobian come from the runs of the basis alone: one step per
+    /// candidate, not per cell).
     fn sums(&self, wn: f64, p0: Vector4<f64>, dwell: &[f64], with_envelope: bool) -> Sums {
         let (cells, candidates) = (self.cells, self.at);
         let m = candidates.len();
         let n = cells.b.len();
+        let basis = self.basis(wn);
+        // e^{−iω D_j} as (sin, cos), D_j the dwell before run j: run 0 is not turned.
+        let mut shift = 0.0;
+        let rotor: Vec<(f64, f64)> = std::iter::once((0.0, 1.0))
+            .chain(dwell.iter().map(|d| {
+                shift += d;
+                (-wn * shift).sin_cos()
+            }))
+            .collect();
+        // −iω z as a real pair: (re, im) → (ω im, −ω re).
+        let rot = |z: Vector4<f64>| Vector4::new(z[1], -z[0], z[3], -z[2]) * wn;
+        let mut jac = vec![Vector4::zeros(); m];
+        if !with_envelope {
+            // V and ∂V/∂δ_j (−iω times the sum after candidate j) from the runs alone.
+            let mut suffix = Vector4::zeros();
+            for j in (0..m).rev() {
+                suffix += turned(&basis.runs[j + 1], rotor[j + 1]);
+                jac[j] = rot(suffix);
+            }
+            let v = p0 + turned(&basis.runs[0], rotor[0]) + suffix;
+            return Sums { v, jac, envelope: 0.0, envelope_grad: Vec::new() };
+        }
         let mut scratch = cells.scratch.borrow_mut();
         let CellScratch { terms, partial, partial_norm } = &mut *scratch;
         terms.clear();
-        let (mut j, mut shift) = (0usize, 0.0);
-        for (b, mid) in cells.b.iter().zip(&cells.mid) {
+        let mut j = 0usize;
+        for (t, mid) in basis.terms.iter().zip(&cells.mid) {
             while j < m && candidates[j] <= *mid {
-                shift += dwell[j];
                 j += 1;
             }
-            let (s, c) = (-wn * (mid - cells.l0 + shift)).sin_cos();
-            terms.push(Vector4::new(b.x * c, b.x * s, b.y * c, b.y * s) / cells.scale);
+            terms.push(turned(t, rotor[j]));
         }
         // Running sums P_k, and suffix sums of the terms and of P.
         partial.clear();
@@ -1171,9 +1240,6 @@ impl Problem<'_> {
             partial.push(acc);
         }
         let v = acc;
-        // −iω z as a real pair: (re, im) → (ω im, −ω re).
-        let rot = |z: Vector4<f64>| Vector4::new(z[1], -z[0], z[3], -z[2]) * wn;
-        let mut jac = vec![Vector4::zeros(); m];
         {
             let mut suffix_t = Vector4::zeros();
             let mut k = n;
@@ -1184,9 +1250,6 @@ impl Problem<'_> {
                 }
                 jac[jj] = rot(suffix_t);
             }
-        }
-        if !with_envelope {
-            return Sums { v, jac, envelope: 0.0, envelope_grad: Vec::new() };
         }
         // The swing also persists through a dwell: dwell j counts as δ_j / dl cells at the sum
         // Q_j reached before it.
@@ -1433,6 +1496,7 @@ mod tests {
                     softness: SOFTNESS_PER_RAD2,
                     hinge_weight: 0.0,
                     hinge: 0.0,
+                    bases: RefCell::default(),
                 };
                 let v = pr.evaluate(&d).v.norm();
                 assert!(v < 2e-3, "L {} ν {nu}: |V| {v:.2e}, |p0| {:.2e}", path.end(), p0.norm());
@@ -1477,6 +1541,7 @@ mod tests {
                 softness: SOFTNESS_PER_RAD2,
                 hinge_weight,
                 hinge,
+                bases: RefCell::default(),
             };
             let dwell: Vec<f64> = (0..11).map(|j| 0.05 * (j % 3) as f64).collect();
             let ev = pr.evaluate(&dwell);
