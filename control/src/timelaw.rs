@@ -1562,6 +1562,56 @@ mod tests {
         }
     }
 
+    /// `V(ω)` from the basis, turned by the dwells, against the sum written out cell by cell
+    /// (each cell's phase `−ω(mid − l0 + D(mid))`, `D` the dwells at or before it), with and
+    /// without the envelope, at the nominal frequency and off it, with a start sum `p0`; the
+    /// Jacobian of the runs alone against finite differences of that sum.
+    #[test]
+    fn the_sums_from_the_basis_are_the_sums_cell_by_cell() {
+        let path = PlannedPath::Polyline(Polyline::test1());
+        let at: Vec<f64> = (1..12).map(|j| j as f64 * 0.25 + 0.01).collect();
+        let cells = Cells::new(&path, 0.1, &at);
+        let lower = vec![0.0; at.len()];
+        let p0 = Vector4::new(0.01, -0.02, 0.005, 0.03);
+        let pr = Problem {
+            cells: &cells,
+            at: &at,
+            lower: &lower,
+            nominal: (3.2, p0),
+            robust: vec![(2.9, p0), (3.5, -p0)],
+            weight: 1.0,
+            softness: SOFTNESS_PER_RAD2,
+            hinge_weight: 0.0,
+            hinge: 0.0,
+            bases: RefCell::default(),
+        };
+        let direct = |wn: f64, p0: Vector4<f64>, dwell: &[f64]| -> Vector4<f64> {
+            let mut v = p0;
+            for (b, mid) in cells.b.iter().zip(&cells.mid) {
+                let d: f64 = at.iter().zip(dwell).filter(|(a, _)| **a <= *mid).map(|(_, d)| d).sum();
+                let phase = -wn * (mid - cells.l0 + d);
+                v += Vector4::new(b.x * phase.cos(), b.x * phase.sin(), b.y * phase.cos(), b.y * phase.sin())
+                    / cells.scale;
+            }
+            v
+        };
+        let dwell: Vec<f64> = (0..at.len()).map(|j| 0.03 * ((j * 7) % 5) as f64).collect();
+        for (wn, p0) in [(3.2, p0), (2.9, p0), (3.5, -p0)] {
+            let truth = direct(wn, p0, &dwell);
+            for with_envelope in [true, false] {
+                let sums = pr.sums(wn, p0, &dwell, with_envelope);
+                assert!((sums.v - truth).norm() < 1e-12, "ω {wn} envelope {with_envelope}: {} vs {truth}", sums.v);
+                for j in [0usize, 5, 10] {
+                    let mut d2 = dwell.clone();
+                    d2[j] += 1e-7;
+                    let fd = (direct(wn, p0, &d2) - truth) / 1e-7;
+                    assert!((fd - sums.jac[j]).norm() < 1e-5, "ω {wn} j {j}: {fd} vs {}", sums.jac[j]);
+                }
+            }
+        }
+        assert_eq!(pr.bases.borrow().len(), 3, "one basis per frequency, kept");
+    }
+
     /// The settings `drc-plus` plans a random case with, without the peak target.
     fn random_settings(seed: u64) -> (PlannedPath, LawSettings) {
         let sc = crate::random::random_case(seed).scenario;
