@@ -1124,6 +1124,8 @@ struct Sums {
 struct Basis {
     wn: f64,
     terms: Vec<Vector4<f64>>,
+    /// Each cell's run: how many candidates lie at or before its midpoint.
+    run: Vec<usize>,
     runs: Vec<Vector4<f64>>,
 }
 
@@ -1172,7 +1174,7 @@ impl Problem<'_> {
             let (cells, candidates) = (self.cells, self.at);
             let mut runs = vec![Vector4::zeros(); candidates.len() + 1];
             let mut j = 0usize;
-            let terms = cells
+            let (terms, run) = cells
                 .b
                 .iter()
                 .zip(&cells.mid)
@@ -1183,11 +1185,11 @@ impl Problem<'_> {
                     let (s, c) = (-wn * (mid - cells.l0)).sin_cos();
                     let t = Vector4::new(b.x * c, b.x * s, b.y * c, b.y * s) / cells.scale;
                     runs[j] += t;
-                    t
+                    (t, j)
                 })
-                .collect();
+                .unzip();
             let mut bases = self.bases.borrow_mut();
-            bases.push(Basis { wn, terms, runs });
+            bases.push(Basis { wn, terms, run, runs });
             bases.len() - 1
         });
         Ref::map(self.bases.borrow(), |b| &b[i])
@@ -1225,13 +1227,7 @@ impl Problem<'_> {
         let mut scratch = cells.scratch.borrow_mut();
         let CellScratch { terms, partial, partial_norm } = &mut *scratch;
         terms.clear();
-        let mut j = 0usize;
-        for (t, mid) in basis.terms.iter().zip(&cells.mid) {
-            while j < m && candidates[j] <= *mid {
-                j += 1;
-            }
-            terms.push(turned(t, rotor[j]));
-        }
+        terms.extend(basis.terms.iter().zip(&basis.run).map(|(t, j)| turned(t, rotor[*j])));
         // Running sums P_k, and suffix sums of the terms and of P.
         partial.clear();
         let mut acc = p0;
