@@ -43,7 +43,7 @@ fi
 # known binaries start first, the short ones fill in around them. The real-time ones
 # (closed loops and robot links on loopback, paced by the wall clock) run last and alone, as
 # under `cargo test`: beside two CPU-bound binaries, `stale_swing_data_holds_the_reference_on_
-# the_path` saw its cameras' last frames processed up to 0.8 s late (3 of 8 runs failed).
+# the_path` saw its cameras' last frames processed up to 0.8 s late (4 of 8 runs failed).
 # Each binary's output is printed whole when it ends; a failure fails the run after all
 # have ended, and the failures are listed last.
 jobs=$(nproc 2>/dev/null || echo 2)
