@@ -4,6 +4,7 @@
 //! spectrum with its peak.
 
 use crate::error::{BridgeError, Result};
+use crate::plot::{chart_in, draw_legend};
 use craneswing_vision::offline::AngleRow;
 use craneswing_vision::spectrum::{spectrum, Spectrum};
 use plotters::prelude::*;
@@ -57,23 +58,8 @@ pub fn write_offline_plot(path: &Path, rows: &[AngleRow], spectra: &[Option<Spec
         root.fill(&WHITE).map_err(|e| perr(e.to_string()))?;
         let (top, bottom) = root.split_vertically(440);
         let valid = rows.iter().filter(|r| r.valid).count();
-        let mut chart = ChartBuilder::on(&top)
-            .caption(
-                format!("swing: {valid} of {} samples valid (invalid: red marks on the axis)", rows.len()),
-                ("sans-serif", 22),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(t0..t1, y0..y1)
-            .map_err(|e| perr(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc("theta (deg)")
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| perr(e.to_string()))?;
+        let caption = format!("swing: {valid} of {} samples valid (invalid: red marks on the axis)", rows.len());
+        let mut chart = chart_in(&top, &caption, (t0..t1, y0..y1), ("t (s)", "theta (deg)")).map_err(perr)?;
         for (pts, label, color) in [(&sx, "theta_X", RGBColor(200, 30, 30)), (&sy, "theta_Y", RGBColor(30, 90, 200))] {
             if pts.is_empty() {
                 continue;
@@ -90,13 +76,7 @@ pub fn write_offline_plot(path: &Path, rows: &[AngleRow], spectra: &[Option<Spec
             .map_err(|e| perr(e.to_string()))?
             .label("invalid (valid = 0)")
             .legend(|(x, y)| Cross::new((x + 10, y), 4, RED.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(|e| perr(e.to_string()))?;
+        draw_legend(&mut chart).map_err(perr)?;
         // Spectrum.
         let f_max = spectra.iter().flatten().filter_map(|s| s.points.last().map(|p| p.0)).fold(0.0, f64::max);
         let f_max = if f_max > 0.0 { f_max.min(5.0) } else { 5.0 };
@@ -109,20 +89,8 @@ pub fn write_offline_plot(path: &Path, rows: &[AngleRow], spectra: &[Option<Spec
             ),
             None => "spectrum (Lomb-Scargle): no clear oscillation".to_string(),
         };
-        let mut chart = ChartBuilder::on(&bottom)
-            .caption(title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..f_max, 0.0..1.05)
-            .map_err(|e| perr(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("f (Hz)")
-            .y_desc("variance explained")
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| perr(e.to_string()))?;
+        let mut chart =
+            chart_in(&bottom, &title, (0.0..f_max, 0.0..1.05), ("f (Hz)", "variance explained")).map_err(perr)?;
         for (s, label, color) in spectra
             .iter()
             .zip([("theta_X", RGBColor(200, 30, 30)), ("theta_Y", RGBColor(30, 90, 200))])
@@ -142,13 +110,7 @@ pub fn write_offline_plot(path: &Path, rows: &[AngleRow], spectra: &[Option<Spec
                 .label(format!("{f:.3} Hz"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(|e| perr(e.to_string()))?;
+        draw_legend(&mut chart).map_err(perr)?;
         root.present().map_err(|e| perr(e.to_string()))?;
     }
     canvas.save(path).map_err(perr)

@@ -4,7 +4,10 @@
 
 use crate::error::{BridgeError, Result};
 use craneswing_control::{Controller, Run};
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -133,20 +136,8 @@ pub fn draw_panels(path: &Path, panels: &[Panel]) -> Result<()> {
                 let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
                 (x0, x1, y0, y1) = (cx - s / 2.0, cx + s / 2.0, cy - s / 2.0, cy + s / 2.0);
             }
-            let mut chart = ChartBuilder::on(area)
-                .caption(&panel.title, ("sans-serif", 22))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(70)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(|e| perr(e.to_string()))?;
-            chart
-                .configure_mesh()
-                .x_desc(&panel.x_label)
-                .y_desc(&panel.y_label)
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| perr(e.to_string()))?;
+            let mut chart =
+                chart_in(area, &panel.title, (x0..x1, y0..y1), (&panel.x_label, &panel.y_label)).map_err(perr)?;
             for s in &panel.series {
                 let color = s.color;
                 let pts: Vec<(f64, f64)> =
@@ -157,18 +148,51 @@ pub fn draw_panels(path: &Path, panels: &[Panel]) -> Result<()> {
                     .label(&s.label)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 15))
-                .draw()
-                .map_err(|e| perr(e.to_string()))?;
+            draw_legend(&mut chart).map_err(perr)?;
         }
         root.present().map_err(|e| perr(e.to_string()))?;
     }
     canvas.save(path).map_err(perr)
 }
+
+/// The figures' chart on one axes pair over `x` × `y`: caption, margins and label areas,
+/// and the mesh labelled `x_desc`, `y_desc`.
+pub(crate) fn chart_in<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    caption: &str,
+    (x, y): (Range<f64>, Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+) -> std::result::Result<Chart<'a, 'b>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
+/// The figures' legend box, for the series labelled so far.
+pub(crate) fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> std::result::Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
+/// A chart of [`chart_in`].
+pub(crate) type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Colour of a controller's lines, fixed so that figures are comparable.
 pub fn controller_color(c: Controller) -> RGBColor {
