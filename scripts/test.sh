@@ -42,8 +42,13 @@ fi
 # one after another, so that one whose last test runs alone leaves cores idle. The slowest
 # known binaries start first, the short ones fill in around them. The real-time ones
 # (closed loops and robot links on loopback, paced by the wall clock) run last and alone, as
-# under `cargo test`: beside two CPU-bound binaries, `stale_swing_data_holds_the_reference_on_
-# the_path` saw its cameras' last frames processed up to 0.8 s late (4 of 8 runs failed).
+# under `cargo test`. Beside eight CPU hogs (`sh -c 'while :; do :; done'` ×8 on 2 cores):
+# the robot links' absurd RSI correction may come late and be dropped as old by the
+# protocol's rule (1 of 3 runs); the closed loops, since the virtual cameras skip the
+# exposures they fall behind on, failed 1 run of 6, DRC's RMS swing lowered 1.55× where 1.6×
+# is asked (before: `stale_swing_data_holds_the_reference_on_the_path` failed 6 runs of 6,
+# with no stale tick left, as late frames came in a burst stamped "now", past the cameras'
+# end; in a run of the whole binary 3 of the 9 tests failed).
 # Each binary's output is printed whole when it ends; a failure fails the run after all
 # have ended, and the failures are listed last.
 jobs=$(nproc 2>/dev/null || echo 2)

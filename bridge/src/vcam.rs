@@ -53,7 +53,7 @@ impl VirtualCamera {
         }
     }
 
-    /// Stop delivering frames at `end_ns` (monotonic).
+    /// Stop delivering frames at `end_ns` (monotonic): none is exposed after it.
     pub fn until(mut self, end_ns: i64) -> Self {
         self.end_ns = Some(end_ns);
         self
@@ -68,8 +68,20 @@ impl FrameSource for VirtualCamera {
         sleep_until(self.next_ns);
         // The exposure: the plant state now.
         let t_ns = monotonic_ns();
+        // A camera's exposures run on its own clock: one that is behind (a loaded machine
+        // starved this thread) skips the slots it missed, as a real camera drops frames,
+        // instead of delivering them late in a burst stamped now. Such a burst went on past
+        // `end_ns`: the closed-loop test's cameras, stopped at 1.0 s, delivered fresh frames
+        // until 1.8 s with two CPU hogs beside them.
+        if self.end_ns.is_some_and(|e| t_ns > e) {
+            return Ok(None);
+        }
         let snap = self.snapshot.lock().map(|s| *s).unwrap_or_else(|p| *p.into_inner());
         self.next_ns += self.period_ns;
+        if self.next_ns <= t_ns {
+            let missed = (t_ns - self.next_ns) / self.period_ns + 1;
+            self.next_ns += missed * self.period_ns;
+        }
         let view = CableView { attachment: Point3::new(snap.q.x, snap.q.y, 0.0), theta: snap.theta, visible: true };
         // The robot's current cable length (hoisting), else the rig's.
         let length = if snap.cable_length > 0.0 { snap.cable_length } else { self.cable_length };

@@ -80,10 +80,12 @@ fn drc_lowers_the_swing_with_vision_in_the_loop() {
     assert!(mo.rms_swing_moving_rad / md.rms_swing_moving_rad >= 1.6, "rms off {mo:?} drc {md:?}");
     assert!(mo.max_swing_rad / md.max_swing_rad >= 1.3, "max off {mo:?} drc {md:?}");
     assert!(md.completion_s.is_some());
-    // The vision really was in the loop: nearly every frame measured.
+    // The vision really was in the loop: nearly every frame measured. A run of about 3 s
+    // films some 170 frames a camera; a loaded machine's cameras skip the exposures they
+    // fall behind on (87–105 beside eight CPU hogs), so the count asked for is a second's.
     let p = &drc.pipeline;
     assert!(
-        p.frames[0] > 100 && p.frames_valid[0] as f64 >= 0.98 * p.frames[0] as f64,
+        (0..2).all(|i| p.frames[i] >= 60 && p.frames_valid[i] as f64 >= 0.98 * p.frames[i] as f64),
         "{:?} {:?}",
         p.frames,
         p.frames_valid
@@ -142,7 +144,7 @@ fn stale_swing_data_holds_the_reference_on_the_path() {
     assert!(l0 > 0.0 && l0 < sc.plan_end(), "held mid-path at l = {l0}");
 }
 
-/// The robot stops answering after 0.8 s: the loop holds the reference, reports the error
+/// The robot stops answering after 800 ticks: the loop holds the reference, reports the error
 /// and stops cleanly with a STOP reference.
 #[test]
 fn silent_robot_link_holds_the_reference_and_stops_cleanly() {
@@ -162,9 +164,11 @@ fn silent_robot_link_holds_the_reference_and_stops_cleanly() {
         .unwrap();
     let held = &report.log[first_hold..];
     assert!(held.iter().all(|r| r.l == held[0].l && sc.path.distance_to(r.q_ref) < 1e-9));
-    // Stopped within two link timeouts of the silence, not at the plan's end.
-    let secs = (report.log.last().unwrap().t_ns - report.start_ns) as f64 / 1e9;
-    assert!(secs < 0.8 + 0.5, "ran {secs} s");
+    // Stopped by the silence with the reference mid-path, not at the plan's end. How soon
+    // (two link timeouts) is the runtime's rule, asserted in simulated time
+    // (control/tests/runtime.rs, `a_silent_robot_holds_the_reference_then_stops_after_two_
+    // timeouts`): a wall-clock bound here (1.3 s) failed 1 of 5 runs beside eight CPU hogs.
+    assert!(held[0].l < sc.plan_end(), "held at l = {} of {}", held[0].l, sc.plan_end());
     assert!(robot_report.stopped_by_controller, "the robot received the final STOP reference");
 }
 
@@ -252,8 +256,9 @@ fn served_virtual_cameras_close_the_loop_through_gstreamer() {
         h.stop();
     }
     assert!(report.error.is_none(), "{:?}", report.error);
+    // A second's frames of a run of about 3 s (see `drc_lowers_the_swing_with_vision_in_the_loop`).
     for i in 0..2 {
-        assert!(report.frames[i] > 100, "camera {i}: {} frames", report.frames[i]);
+        assert!(report.frames[i] >= 60, "camera {i}: {} frames", report.frames[i]);
         assert!(report.frames_valid[i] as f64 >= 0.95 * report.frames[i] as f64);
     }
     assert!(report.log.last().unwrap().l >= sc.plan_end(), "the plan completed");
