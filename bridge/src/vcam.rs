@@ -60,6 +60,21 @@ impl VirtualCamera {
     }
 }
 
+/// The exposure slot after the one due at `due_ns`, for a frame exposed at `now_ns`: the next
+/// on the camera's clock, or, where the camera is behind it, the first after `now_ns`. A
+/// camera's exposures run on its own clock, so one that is late drops the frames it missed,
+/// as a real camera does, instead of exposing them in a burst stamped "now". Such a burst
+/// went on past the camera's end: beside eight CPU hogs on 2 cores, the closed-loop test's
+/// cameras, stopped at 1.0 s, left its loop no stale tick (6 runs of 6).
+fn next_exposure(due_ns: i64, period_ns: i64, now_ns: i64) -> i64 {
+    let next = due_ns + period_ns;
+    if next > now_ns {
+        next
+    } else {
+        next + ((now_ns - next) / period_ns + 1) * period_ns
+    }
+}
+
 impl FrameSource for VirtualCamera {
     fn next_frame(&mut self) -> Result<Option<TimedFrame>> {
         if self.end_ns.is_some_and(|e| self.next_ns > e) {
@@ -68,20 +83,13 @@ impl FrameSource for VirtualCamera {
         sleep_until(self.next_ns);
         // The exposure: the plant state now.
         let t_ns = monotonic_ns();
-        // A camera's exposures run on its own clock: one that is behind (a loaded machine
-        // starved this thread) skips the slots it missed, as a real camera drops frames,
-        // instead of delivering them late in a burst stamped now. Such a burst went on past
-        // `end_ns`: the closed-loop test's cameras, stopped at 1.0 s, delivered fresh frames
-        // until 1.8 s with two CPU hogs beside them.
+        // A camera that is behind (a loaded machine starved this thread) exposes nothing
+        // after its end and skips the slots it missed ([`next_exposure`]).
         if self.end_ns.is_some_and(|e| t_ns > e) {
             return Ok(None);
         }
         let snap = self.snapshot.lock().map(|s| *s).unwrap_or_else(|p| *p.into_inner());
-        self.next_ns += self.period_ns;
-        if self.next_ns <= t_ns {
-            let missed = (t_ns - self.next_ns) / self.period_ns + 1;
-            self.next_ns += missed * self.period_ns;
-        }
+        self.next_ns = next_exposure(self.next_ns, self.period_ns, t_ns);
         let view = CableView { attachment: Point3::new(snap.q.x, snap.q.y, 0.0), theta: snap.theta, visible: true };
         // The robot's current cable length (hoisting), else the rig's.
         let length = if snap.cable_length > 0.0 { snap.cable_length } else { self.cable_length };
@@ -140,4 +148,22 @@ pub fn gstreamer_source_for(cam: &CameraConfig, port: u16, fps: f64) -> String {
         cam.height,
         fps.round() as u32
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::next_exposure;
+
+    /// On time, the next slot; late, the first slot after now, on the same grid.
+    #[test]
+    fn a_late_camera_skips_the_exposures_it_missed() {
+        let p = 16_666_666;
+        assert_eq!(next_exposure(0, p, 3_000_000), p);
+        assert_eq!(next_exposure(0, p, p - 1), p);
+        // Exposed 2.5 periods late: slots 1 and 2 are gone, slot 3 is next.
+        assert_eq!(next_exposure(0, p, 5 * p / 2), 3 * p);
+        // Exactly on a later slot: that one is taken now, the one after is next.
+        assert_eq!(next_exposure(0, p, 2 * p), 3 * p);
+        assert_eq!(next_exposure(7, p, 7 + 10 * p + 1), 7 + 11 * p);
+    }
 }
